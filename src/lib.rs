@@ -1,0 +1,17 @@
+//! Simulator of the quad-cone-rotor (Z. Shen, Y. Ma, T. Tsuchiya, "Quad-cone-rotor: A Novel Tilt
+//! Quadrotor with Severe-fault-tolerant Ability"): the 8-input Newton-Euler model, RK4, batched over
+//! many vehicles, the paper's closed forms, and the core of the `QuadCone-v0` environment.
+//!
+//! The physics has no Python dependency; the pyo3 layer lives in `python/` behind the `python` feature.
+
+pub mod analysis;
+pub mod batch;
+pub mod model;
+pub mod params;
+
+#[cfg(feature = "python")]
+mod python;
+
+pub use batch::{Batch, Workers};
+pub use model::{Inputs, Model, State, N_INPUTS, STATE_LEN};
+pub use params::{Error, Params};

@@ -1,0 +1,423 @@
+//! The quad-cone-rotor's Newton-Euler model (Sections II-III, eq. 3-27), read as
+//! `shared/MODEL_NOTES.md` says, and its RK4 integration.
+//!
+//! # Frames and conventions
+//! - World frame: Z up. Body frame F_B: X_B along arm 1, Y_B along arm 2, arms counter-clockwise.
+//! - Cone frame A_i = R_Z(−π + iπ/2)·R_X(−φ) and rotor frame R_i = A_i·R_Z(s_i θ_i)·R_X(φ) (eq. 6),
+//!   s_i = (−1)^i.
+//! - Propeller spin relative to the body in its own positive sense (eq. 25-26):
+//!   Ω_i = θ̇_i cos φ + ϖ_i. Thrust T_i = k_f Ω_i |Ω_i| along +Z_Ri at the arm tip (eq. 21, Prop. 2);
+//!   drag moment −k_m Ω_i |Ω_i| s_i Z_Ri (eq. 22, Prop. 3: it opposes the spin).
+//!
+//! # Rotation
+//! Eq. 12-14 are summed into the Euler equation of the whole assembly written in the body frame:
+//! with H = I_B ω_B + Σ I_Ci ω_Ci + Σ I_Ri ω_Pi (every inertia expressed in F_B, eq. 8-11),
+//! dH/dt|_B + ω_B × H = Σ r_i × T_i + Σ τ_ext,i. The parts' inertias are axisymmetric about their
+//! spin axes (Fig. 9), so I_Ci is constant in F_B and I_Ri turns with the rotor axis Z_Ri at the cone
+//! rate. Collecting the ω̇_B terms gives one 3×3 solve
+//! (I_B + Σ I_Ci + Σ I_Ri)·ω̇_B = moments − ω_B × H − (cone-rate, motor-acceleration and rotor-axis
+//! turning terms). This is the exact Newton-Euler balance of each part in a frame that does not spin
+//! with it (the frame's rate in the cross product, see MODEL_NOTES.md); it differs from the paper's
+//! ω × Iω form only by terms proportional to the transverse inertias, and it conserves total angular
+//! momentum whenever the external moments vanish.
+//!
+//! # State layout
+//! A state is `[f64; STATE_LEN]`: position (3, world, m), velocity (3, world, m/s), attitude quaternion
+//! body→world (w, x, y, z), body rates p, q, r (3, F_B, rad/s), cone angles θ_1..4 (rad), applied cone
+//! rates θ̇_1..4 (rad/s) and applied rotor rates ϖ_1..4 (rad/s).
+
+use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
+
+use crate::params::{Error, Params};
+
+/// Number of f64 in one vehicle's state.
+pub const STATE_LEN: usize = 25;
+/// Number of motor inputs: θ̇_1..4 then ϖ_1..4 (paper order, Fig. 7).
+pub const N_INPUTS: usize = 8;
+
+pub const POS: usize = 0;
+pub const VEL: usize = 3;
+pub const QUAT: usize = 6;
+pub const RATES: usize = 10;
+pub const CONE_ANGLE: usize = 13;
+pub const CONE_RATE: usize = 17;
+pub const ROTOR_RATE: usize = 21;
+
+/// One vehicle's state vector.
+pub type State = [f64; STATE_LEN];
+/// Motor-rate commands: θ̇_1..4 then ϖ_1..4 [rad/s].
+pub type Inputs = [f64; N_INPUTS];
+
+/// The state at rest at the origin, level, cone angles zero, motors stopped.
+pub fn rest_state() -> State {
+    let mut s = [0.0; STATE_LEN];
+    s[QUAT] = 1.0;
+    s
+}
+
+#[inline]
+fn v3(s: &[f64], i: usize) -> Vector3<f64> {
+    Vector3::new(s[i], s[i + 1], s[i + 2])
+}
+
+#[inline]
+fn put3(s: &mut [f64], i: usize, v: &Vector3<f64>) {
+    s[i] = v.x;
+    s[i + 1] = v.y;
+    s[i + 2] = v.z;
+}
+
+/// Elementary rotation about X (eq. 3).
+pub fn rot_x(a: f64) -> Matrix3<f64> {
+    let (s, c) = a.sin_cos();
+    Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
+}
+
+/// Elementary rotation about Z (eq. 5).
+pub fn rot_z(a: f64) -> Matrix3<f64> {
+    let (s, c) = a.sin_cos();
+    Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+}
+
+/// Arm i's sign s_i = (−1)^i, i = 1..4.
+pub fn arm_sign(i: usize) -> f64 {
+    if i % 2 == 0 {
+        1.0
+    } else {
+        -1.0
+    }
+}
+
+/// Fixed geometry of one arm.
+#[derive(Debug, Clone, Copy)]
+struct Arm {
+    /// s_i = (−1)^i.
+    s: f64,
+    /// Thrust point r_i in F_B [m].
+    r: Vector3<f64>,
+    /// Cone-frame rotation A_i = R_Z(−π + iπ/2)·R_X(−φ) (eq. 6).
+    cone_frame: Matrix3<f64>,
+    /// Cone axis Z_Ci in F_B.
+    axis: Vector3<f64>,
+}
+
+/// Precomputed model of one vehicle: parameters plus the geometry derived from them.
+#[derive(Debug, Clone)]
+pub struct Model {
+    params: Params,
+    arms: [Arm; 4],
+    /// I_B + Σ I_Ci (constant in F_B).
+    inertia_fixed: Matrix3<f64>,
+    /// Body inertia I_B.
+    body_inertia: Matrix3<f64>,
+    /// Σ I_Ci.
+    cone_inertias: [Matrix3<f64>; 4],
+    cos_phi: f64,
+    sin_phi: f64,
+}
+
+/// Per-arm quantities at a state, shared by the derivative and the diagnostics.
+#[derive(Debug, Clone, Copy)]
+pub struct ArmState {
+    /// Rotor (thrust) axis Z_Ri in F_B.
+    pub rotor_axis: Vector3<f64>,
+    /// Propeller spin relative to the body in its positive sense, Ω_i = θ̇_i cos φ + ϖ_i (eq. 26).
+    pub spin: f64,
+    /// Thrust along +Z_Ri [N].
+    pub thrust: f64,
+}
+
+impl Model {
+    /// Builds the model after validating the parameters.
+    pub fn new(params: Params) -> Result<Self, Error> {
+        params.validate()?;
+        let phi = params.phi;
+        let ct = params.cone_inertia_transverse;
+        let ca = params.cone_inertia_axial;
+        let mut arms = [Arm {
+            s: 0.0,
+            r: Vector3::zeros(),
+            cone_frame: Matrix3::identity(),
+            axis: Vector3::z(),
+        }; 4];
+        let mut cone_inertias = [Matrix3::zeros(); 4];
+        let body_inertia = Matrix3::from_diagonal(&Vector3::from(params.body_inertia));
+        let mut inertia_fixed = body_inertia;
+        for (k, arm) in arms.iter_mut().enumerate() {
+            let i = k + 1;
+            let angle = (i as f64 - 1.0) * std::f64::consts::FRAC_PI_2;
+            let cone_frame = rot_z(-std::f64::consts::PI + i as f64 * std::f64::consts::FRAC_PI_2) * rot_x(-phi);
+            let axis = cone_frame.column(2).into_owned();
+            *arm = Arm {
+                s: arm_sign(i),
+                r: params.arm_length * Vector3::new(angle.cos(), angle.sin(), 0.0),
+                cone_frame,
+                axis,
+            };
+            // Axisymmetric inertia about the cone axis, expressed in F_B: A_i I_C A_iᵀ.
+            cone_inertias[k] = Matrix3::identity() * ct + axis * axis.transpose() * (ca - ct);
+            inertia_fixed += cone_inertias[k];
+        }
+        Ok(Model {
+            params,
+            arms,
+            inertia_fixed,
+            body_inertia,
+            cone_inertias,
+            cos_phi: phi.cos(),
+            sin_phi: phi.sin(),
+        })
+    }
+
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// Rotor axis Z_Ri in F_B for arm index k (0-based) at cone angle θ:
+    /// A_i·R_Z(s_i θ)·R_X(φ)·e_z = A_i·(sin φ sin(s_i θ), −sin φ cos(s_i θ), cos φ).
+    #[inline]
+    pub fn rotor_axis(&self, k: usize, theta: f64) -> Vector3<f64> {
+        let arm = &self.arms[k];
+        let (st, ct) = (arm.s * theta).sin_cos();
+        arm.cone_frame * Vector3::new(self.sin_phi * st, -self.sin_phi * ct, self.cos_phi)
+    }
+
+    /// Cone axis Z_Ci in F_B for arm index k (0-based).
+    pub fn cone_axis(&self, k: usize) -> Vector3<f64> {
+        self.arms[k].axis
+    }
+
+    /// Thrust point r_i in F_B for arm index k (0-based).
+    pub fn arm_tip(&self, k: usize) -> Vector3<f64> {
+        self.arms[k].r
+    }
+
+    /// Rotor axis, spin and thrust of arm index k at a state.
+    #[inline]
+    pub fn arm_state(&self, y: &State, k: usize) -> ArmState {
+        let rotor_axis = self.rotor_axis(k, y[CONE_ANGLE + k]);
+        let spin = y[CONE_RATE + k] * self.cos_phi + y[ROTOR_RATE + k];
+        ArmState {
+            rotor_axis,
+            spin,
+            thrust: self.params.k_f * spin * spin.abs(),
+        }
+    }
+
+    /// Saturates motor commands to the motor ranges: θ̇ ∈ [−θ̇_max, θ̇_max], ϖ ∈ [0, ϖ_max] (eq. 2).
+    #[inline]
+    pub fn saturate(&self, u: &Inputs) -> Inputs {
+        let p = &self.params;
+        let mut out = *u;
+        for k in 0..4 {
+            out[k] = u[k].clamp(-p.cone_rate_max, p.cone_rate_max);
+            out[4 + k] = u[4 + k].clamp(0.0, p.rotor_rate_max);
+        }
+        out
+    }
+
+    /// Motor-rate derivatives: first-order lag toward the (saturated) command, or zero for ideal motors
+    /// (whose rates are set to the command at the start of each step).
+    #[inline]
+    fn motor_accelerations(&self, y: &State, u: &Inputs) -> ([f64; 4], [f64; 4]) {
+        let p = &self.params;
+        let mut cone = [0.0; 4];
+        let mut rotor = [0.0; 4];
+        for k in 0..4 {
+            if p.cone_motor_tau > 0.0 {
+                cone[k] = (u[k] - y[CONE_RATE + k]) / p.cone_motor_tau;
+            }
+            if p.rotor_motor_tau > 0.0 {
+                rotor[k] = (u[4 + k] - y[ROTOR_RATE + k]) / p.rotor_motor_tau;
+            }
+        }
+        (cone, rotor)
+    }
+
+    /// Total angular momentum of body, cones and rotors about the centre of mass, in F_B [N·m·s].
+    pub fn angular_momentum_body(&self, y: &State) -> Vector3<f64> {
+        let w = v3(y, RATES);
+        let mut h = self.body_inertia * w;
+        for k in 0..4 {
+            let arm = &self.arms[k];
+            let z = self.rotor_axis(k, y[CONE_ANGLE + k]);
+            let rel = arm.axis * (arm.s * y[CONE_RATE + k]);
+            let w_cone = w + rel;
+            let w_prop = w_cone + z * (arm.s * y[ROTOR_RATE + k]);
+            h += self.cone_inertias[k] * w_cone + self.rotor_inertia(&z) * w_prop;
+        }
+        h
+    }
+
+    /// Total angular momentum in the world frame [N·m·s].
+    pub fn angular_momentum_world(&self, y: &State) -> Vector3<f64> {
+        attitude(y) * self.angular_momentum_body(y)
+    }
+
+    /// I_Ri expressed in F_B: axisymmetric about the rotor axis z.
+    #[inline]
+    fn rotor_inertia(&self, z: &Vector3<f64>) -> Matrix3<f64> {
+        let t = self.params.rotor_inertia_transverse;
+        let a = self.params.rotor_inertia_axial;
+        Matrix3::identity() * t + z * z.transpose() * (a - t)
+    }
+
+    /// Time derivative of the state under motor commands `u` (already saturated).
+    ///
+    /// Also returns nothing else; see [`Model::linear_acceleration`] for the world-frame acceleration.
+    pub fn derivative(&self, y: &State, u: &Inputs) -> State {
+        let p = &self.params;
+        let mut dy = [0.0; STATE_LEN];
+        let w = v3(y, RATES);
+        let (cone_acc, rotor_acc) = self.motor_accelerations(y, u);
+        let rt = p.rotor_inertia_transverse;
+        let ra = p.rotor_inertia_axial;
+
+        let mut force = Vector3::zeros();
+        let mut moment = Vector3::zeros();
+        let mut h = self.body_inertia * w;
+        let mut inertia = self.inertia_fixed;
+        let mut known = Vector3::zeros();
+        for k in 0..4 {
+            let arm = &self.arms[k];
+            let st = self.arm_state(y, k);
+            let z = st.rotor_axis;
+            let s = arm.s;
+            let cone_rate = y[CONE_RATE + k];
+            let rotor_rate = y[ROTOR_RATE + k];
+            // Thrust along +Z_Ri at the arm tip (eq. 21, Prop. 2, Remark 2).
+            let thrust = z * st.thrust;
+            force += thrust;
+            // Drag moment opposing the spin s_i Ω_i about Z_Ri (eq. 22, Prop. 3).
+            moment += arm.r.cross(&thrust) - z * (p.k_m * st.spin * st.spin.abs() * s);
+            // Angular velocities relative to the world, in F_B (eq. 8-11).
+            let rel = arm.axis * (s * cone_rate);
+            let w_cone = w + rel;
+            let w_prop = w_cone + z * (s * rotor_rate);
+            let rotor_inertia = self.rotor_inertia(&z);
+            h += self.cone_inertias[k] * w_cone + rotor_inertia * w_prop;
+            inertia += rotor_inertia;
+            // Cone: d/dt(I_C ω_C)|_B beyond I_C ω̇_B is the cone-motor acceleration term (eq. 13).
+            known += arm.axis * (p.cone_inertia_axial * s * cone_acc[k]);
+            // Rotor: d/dt(I_R ω_P)|_B beyond I_R ω̇_B (eq. 12), with ż = (s θ̇ Z_C) × z.
+            let z_dot = rel.cross(&z);
+            let w_prop_dot_known = arm.axis * (s * cone_acc[k]) + z * (s * rotor_acc[k]) + z_dot * (s * rotor_rate);
+            let z_w = z.dot(&w_prop);
+            let zdot_w = z_dot.dot(&w_prop);
+            let z_wdot = s * cone_acc[k] * z.dot(&arm.axis) + s * rotor_acc[k];
+            known += w_prop_dot_known * rt + (z * (zdot_w + z_wdot) + z_dot * z_w) * (ra - rt);
+        }
+        // Euler equation of the assembly in F_B: one 3×3 solve for ω̇_B (eq. 12-14).
+        let rhs = moment - w.cross(&h) - known;
+        let w_dot = match inertia.cholesky() {
+            Some(ch) => ch.solve(&rhs),
+            None => Vector3::repeat(f64::NAN),
+        };
+
+        // Translation (eq. 16), Z up.
+        let q = attitude(y);
+        let acc = (q * force) / p.mass - Vector3::new(0.0, 0.0, p.gravity);
+        put3(&mut dy, POS, &v3(y, VEL));
+        put3(&mut dy, VEL, &acc);
+        // Attitude kinematics: q̇ = ½ q ⊗ (0, ω_B).
+        let qr = Quaternion::new(y[QUAT], y[QUAT + 1], y[QUAT + 2], y[QUAT + 3]);
+        let qd = qr * Quaternion::new(0.0, w.x, w.y, w.z) * 0.5;
+        dy[QUAT] = qd.w;
+        dy[QUAT + 1] = qd.i;
+        dy[QUAT + 2] = qd.j;
+        dy[QUAT + 3] = qd.k;
+        put3(&mut dy, RATES, &w_dot);
+        for k in 0..4 {
+            dy[CONE_ANGLE + k] = y[CONE_RATE + k];
+            dy[CONE_RATE + k] = cone_acc[k];
+            dy[ROTOR_RATE + k] = rotor_acc[k];
+        }
+        dy
+    }
+
+    /// World-frame linear acceleration at a state under commands `u` [m/s²].
+    pub fn linear_acceleration(&self, y: &State, u: &Inputs) -> Vector3<f64> {
+        let d = self.derivative(y, u);
+        v3(&d, VEL)
+    }
+
+    /// Body angular acceleration ω̇_B at a state under commands `u` [rad/s²].
+    pub fn angular_acceleration(&self, y: &State, u: &Inputs) -> Vector3<f64> {
+        let d = self.derivative(y, u);
+        v3(&d, RATES)
+    }
+
+    /// Prepares a step: saturates the commands and, for ideal motors, sets the applied rates to them.
+    #[inline]
+    pub fn apply_commands(&self, y: &mut State, u: &Inputs) -> Inputs {
+        let u = self.saturate(u);
+        if self.params.cone_motor_tau == 0.0 {
+            y[CONE_RATE..CONE_RATE + 4].copy_from_slice(&u[..4]);
+        }
+        if self.params.rotor_motor_tau == 0.0 {
+            y[ROTOR_RATE..ROTOR_RATE + 4].copy_from_slice(&u[4..]);
+        }
+        u
+    }
+
+    /// One RK4 step of length `dt` under constant (saturated) commands, then quaternion renormalisation.
+    #[inline]
+    pub fn rk4_step(&self, y: &mut State, u: &Inputs) {
+        let h = self.params.dt;
+        let k1 = self.derivative(y, u);
+        let k2 = self.derivative(&axpy(y, 0.5 * h, &k1), u);
+        let k3 = self.derivative(&axpy(y, 0.5 * h, &k2), u);
+        let k4 = self.derivative(&axpy(y, h, &k3), u);
+        for i in 0..STATE_LEN {
+            y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+        normalize_quaternion(y);
+    }
+
+    /// Advances `n` physics steps holding the motor commands `u` [rad/s] (saturated to the motor ranges).
+    #[inline]
+    pub fn step(&self, y: &mut State, u: &Inputs, n: usize) {
+        let u = self.apply_commands(y, u);
+        for _ in 0..n {
+            self.rk4_step(y, &u);
+        }
+    }
+}
+
+#[inline]
+fn axpy(y: &State, a: f64, k: &State) -> State {
+    let mut out = *y;
+    for i in 0..STATE_LEN {
+        out[i] += a * k[i];
+    }
+    out
+}
+
+/// Renormalises the attitude quaternion in place.
+#[inline]
+pub fn normalize_quaternion(y: &mut State) {
+    let n = (y[QUAT] * y[QUAT] + y[QUAT + 1] * y[QUAT + 1] + y[QUAT + 2] * y[QUAT + 2] + y[QUAT + 3] * y[QUAT + 3]).sqrt();
+    if n > 0.0 && n.is_finite() {
+        for i in 0..4 {
+            y[QUAT + i] /= n;
+        }
+    }
+}
+
+/// Attitude (body→world) of a state, normalised.
+#[inline]
+pub fn attitude(y: &State) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_quaternion(Quaternion::new(y[QUAT], y[QUAT + 1], y[QUAT + 2], y[QUAT + 3]))
+}
+
+/// Roll, pitch, yaw (φ, θ, ψ) of eq. 17: R = R_Z(ψ)·R_Y(θ)·R_X(φ) [rad].
+pub fn euler_angles(y: &State) -> [f64; 3] {
+    let (r, p, yaw) = attitude(y).euler_angles();
+    [r, p, yaw]
+}
+
+/// Whether every entry of the state is finite.
+#[inline]
+pub fn is_finite(y: &State) -> bool {
+    y.iter().all(|v| v.is_finite())
+}
