@@ -6,6 +6,7 @@
 
 pub mod analysis;
 pub mod batch;
+pub mod env;
 pub mod model;
 pub mod params;
 

@@ -1,0 +1,101 @@
+"""A stable-baselines3 ``VecEnv`` over the Rust core of ``QuadCone-v0`` (needs the ``train`` extra)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
+
+from . import _core
+from ._validate import as_real_array
+from .envs.quadcone import action_space, make_core, observation_space, open_loop_action
+
+__all__ = ["QuadConeSB3VecEnv"]
+
+
+class QuadConeSB3VecEnv(VecEnv):
+    """``num_envs`` `QuadConeEnv` copies in one Rust call, with stable-baselines3's conventions:
+    same-step autoreset, ``infos[i]["terminal_observation"]`` on the step that ends an episode, and
+    ``infos[i]["TimeLimit.truncated"]`` when it ended by the time limit.
+
+    ``seed(s)`` seeds sub-env i with ``s + i`` at the next ``reset()``, which then matches a single
+    `QuadConeEnv` reset with that seed. Keyword arguments are those of `QuadConeEnv`.
+    """
+
+    def __init__(self, num_envs: int = 1, *, num_threads: int = 1, max_episode_steps: int = 1000,
+                 **kwargs: Any) -> None:
+        for name, value in (("num_envs", num_envs), ("num_threads", num_threads),
+                            ("max_episode_steps", max_episode_steps)):
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+                raise ValueError(f"{name} = {value!r} is invalid: must be an int >= 1")
+        self._core = make_core(int(num_envs), int(num_threads), int(max_episode_steps), **kwargs)
+        self.kwargs = dict(kwargs, max_episode_steps=max_episode_steps)
+        super().__init__(int(num_envs), observation_space(self._core), action_space())
+        self._actions: np.ndarray | None = None
+        self._rng = np.random.default_rng()
+        self._control_dt = float(self._core.control_dt)
+        self.render_mode = None
+
+    def reset(self) -> np.ndarray:
+        for i in range(self.num_envs):
+            seed = self._seeds[i]
+            if seed is None:
+                seed = int(self._rng.integers(0, 2**63))
+            self._core.seed(i, int(seed) % 2**64)
+            perturb = bool(self._options[i].get("perturb", True)) if self._options[i] else True
+            self._core.reset(i, perturb)
+        self._reset_seeds()
+        self._reset_options()
+        obs, _, _, _ = self._core.outputs()
+        return obs
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = as_real_array("actions", actions, (self.num_envs, 8), dtype=np.float32)
+
+    def step_wait(self) -> VecEnvStepReturn:
+        if self._actions is None:
+            raise RuntimeError("step_wait() called without step_async()")
+        obs, reward, terminated, truncated = self._core.step(self._actions, "same_step")
+        self._actions = None
+        done = terminated | truncated
+        d = self._core.details()
+        infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
+        for i in np.flatnonzero(done):
+            infos[i]["terminal_observation"] = d["final_observation"][i]
+            infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+            infos[i]["diverged"] = bool(d["final_diverged"][i])
+        for i, info in enumerate(infos):
+            info["rotor_failed"] = bool(d["rotor_failed"][i])
+        return obs, reward.astype(np.float32), done, infos
+
+    def open_loop_actions(self) -> np.ndarray:
+        failed = self._core.details()["rotor_failed"]
+        return np.stack([open_loop_action(self._core, bool(f)) for f in failed])
+
+    def close(self) -> None:
+        pass
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        return [None for _ in range(self.num_envs)]
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        value = getattr(self, attr_name)
+        return [value for _ in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        setattr(self, attr_name, value)
+
+    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None,
+                   **method_kwargs: Any) -> list[Any]:
+        method = getattr(self, method_name)
+        return [method(*method_args, **method_kwargs) for _ in self._get_indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
+        return [False for _ in self._get_indices(indices)]
+
+    @property
+    def reward_terms(self) -> tuple[str, ...]:
+        return tuple(_core.REWARD_TERMS)
