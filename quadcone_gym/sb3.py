@@ -33,11 +33,11 @@ class QuadConeSB3VecEnv(VecEnv):
                 raise ValueError(f"{name} = {value!r} is invalid: must be an int >= 1")
         self._core = make_core(int(num_envs), int(num_threads), int(max_episode_steps), **kwargs)
         self.kwargs = dict(kwargs, max_episode_steps=max_episode_steps)
+        self.render_mode = None
         super().__init__(int(num_envs), observation_space(self._core), action_space())
         self._actions: np.ndarray | None = None
         self._rng = np.random.default_rng()
         self._control_dt = float(self._core.control_dt)
-        self.render_mode = None
 
     def reset(self) -> np.ndarray:
         for i in range(self.num_envs):

@@ -57,7 +57,8 @@ pub fn trade_off_minimizer(p: &Params, mu: f64) -> Result<f64, Error> {
         return Err(Error::invalid("mu", mu, "must be finite and >= 0"));
     }
     let k = p.mass * p.mass * p.gravity * p.link_length / (4.0 * p.k_f);
-    let slope = |phi: f64| -2.0 * PI * p.link_length * phi.cos() + mu * k * (1.0 + 2.0 * phi.sin().powi(2)) / phi.cos().powi(4);
+    let slope =
+        |phi: f64| -2.0 * PI * p.link_length * phi.cos() + mu * k * (1.0 + 2.0 * phi.sin().powi(2)) / phi.cos().powi(4);
     let (mut lo, mut hi) = (0.0, FRAC_PI_4);
     if slope(lo) >= 0.0 {
         return Ok(0.0);
@@ -110,7 +111,11 @@ pub fn clip_admissible(cone_rate: f64, rotor_rate: f64, rotor_failed: bool, allo
         (c, 0.0)
     } else {
         let w = rotor_rate.max(0.0);
-        let lim = w / ADMISSIBLE_RATIO;
+        let mut lim = w / ADMISSIBLE_RATIO;
+        // Round the bound down so that 10·|θ̇| ≤ ϖ holds exactly in floating point.
+        while ADMISSIBLE_RATIO * lim > w {
+            lim = f64::from_bits(lim.to_bits() - 1);
+        }
         (cone_rate.clamp(-lim, lim), w)
     }
 }

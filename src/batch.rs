@@ -133,14 +133,19 @@ impl Batch {
     pub fn step(&mut self, u: &[f64], n: usize) -> Result<(), Error> {
         let expected = self.states.len() * N_INPUTS;
         if u.len() != expected {
-            return Err(Error::invalid("inputs", format!("{} values", u.len()), format!("need {expected} (N x 8)")));
+            return Err(Error::invalid(
+                "inputs",
+                format!("{} values", u.len()),
+                format!("need {expected} (N x 8)"),
+            ));
         }
         for (dst, src) in self.inputs.iter_mut().zip(u.chunks_exact(N_INPUTS)) {
             dst.copy_from_slice(src);
             *dst = self.model.saturate(dst);
         }
         let model = &self.model;
-        self.workers.for_each(&mut self.states, &self.inputs, |y, u| model.step(y, u, n));
+        self.workers
+            .for_each(&mut self.states, &self.inputs, |y, u| model.step(y, u, n));
         self.time += n as f64 * self.model.params().dt;
         Ok(())
     }

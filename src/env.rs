@@ -14,7 +14,9 @@ use rand::{Rng, SeedableRng};
 
 use crate::analysis::{clip_admissible, fault_hover_cone_rate, hover_rotor_rates, HOVER_CONE_ANGLES};
 use crate::batch::Workers;
-use crate::model::{attitude, is_finite, rest_state, Inputs, Model, State, CONE_ANGLE, CONE_RATE, POS, QUAT, RATES, ROTOR_RATE, VEL};
+use crate::model::{
+    attitude, is_finite, rest_state, Inputs, Model, State, CONE_ANGLE, CONE_RATE, POS, QUAT, RATES, ROTOR_RATE, VEL,
+};
 use crate::params::{Error, Params};
 
 /// Length of the observation vector.
@@ -58,7 +60,11 @@ impl Mode {
             "healthy" => Ok(Mode::Healthy),
             "rotor_loss" => Ok(Mode::RotorLoss),
             "fault_injection" => Ok(Mode::FaultInjection),
-            _ => Err(Error::invalid("mode", format!("{name:?}"), "must be one of 'healthy', 'rotor_loss', 'fault_injection'")),
+            _ => Err(Error::invalid(
+                "mode",
+                format!("{name:?}"),
+                "must be one of 'healthy', 'rotor_loss', 'fault_injection'",
+            )),
         }
     }
 }
@@ -140,7 +146,11 @@ impl EnvConfig {
         }
         let (t0, t1) = fault_window;
         let control_dt = params.dt * substeps as f64;
-        if !(t0.is_finite() && t1.is_finite()) || t0 < 0.0 || t1 < t0 || (t1 / control_dt).floor() < (t0 / control_dt).ceil() {
+        if !(t0.is_finite() && t1.is_finite())
+            || t0 < 0.0
+            || t1 < t0
+            || (t1 / control_dt).floor() < (t0 / control_dt).ceil()
+        {
             return Err(Error::invalid(
                 "fault_window",
                 format!("({t0}, {t1})"),
@@ -148,7 +158,11 @@ impl EnvConfig {
             ));
         }
         if !terminate_distance.is_finite() || terminate_distance <= 0.0 {
-            return Err(Error::invalid("terminate_distance", terminate_distance, "must be finite and > 0"));
+            return Err(Error::invalid(
+                "terminate_distance",
+                terminate_distance,
+                "must be finite and > 0",
+            ));
         }
         Ok(EnvConfig {
             mode,
@@ -343,7 +357,11 @@ impl EnvCore {
     pub fn check_actions(&self, actions: &[f32]) -> Result<(), Error> {
         let expected = self.slots.len() * ACT_LEN;
         if actions.len() != expected {
-            return Err(Error::invalid("action", format!("{} values", actions.len()), format!("need {expected} (num_envs x 8)")));
+            return Err(Error::invalid(
+                "action",
+                format!("{} values", actions.len()),
+                format!("need {expected} (num_envs x 8)"),
+            ));
         }
         if let Some(i) = actions.iter().position(|a| !a.is_finite()) {
             return Err(Error::invalid(
@@ -362,7 +380,9 @@ impl EnvCore {
         let cfg = &self.cfg;
         let model = &self.model;
         let rows: &[[f32; ACT_LEN]] = as_rows(actions);
-        self.workers.for_each(&mut self.slots, rows, |slot, a| step_slot(cfg, model, slot, a, autoreset));
+        self.workers.for_each(&mut self.slots, rows, |slot, a| {
+            step_slot(cfg, model, slot, a, autoreset)
+        });
         Ok(())
     }
 }
@@ -382,10 +402,17 @@ fn map_action(cfg: &EnvConfig, a: &[f64; ACT_LEN], failed: bool) -> Inputs {
         let ac = a[k].clamp(-1.0, 1.0);
         let ar = a[4 + k].clamp(-1.0, 1.0);
         let (c, w) = if failed {
-            let c = if cfg.allow_reverse_cone { ac * p.cone_rate_max } else { 0.5 * (ac + 1.0) * p.cone_rate_max };
+            let c = if cfg.allow_reverse_cone {
+                ac * p.cone_rate_max
+            } else {
+                0.5 * (ac + 1.0) * p.cone_rate_max
+            };
             (c, 0.0)
         } else {
-            (ac * p.rotor_rate_max / crate::analysis::ADMISSIBLE_RATIO, 0.5 * (ar + 1.0) * p.rotor_rate_max)
+            (
+                ac * p.rotor_rate_max / crate::analysis::ADMISSIBLE_RATIO,
+                0.5 * (ar + 1.0) * p.rotor_rate_max,
+            )
         };
         let (c, w) = clip_admissible(c, w, failed, cfg.allow_reverse_cone);
         u[k] = c;
@@ -398,7 +425,13 @@ fn reset_slot(cfg: &EnvConfig, model: &Model, slot: &mut Slot, perturb: bool) {
     let failed = cfg.mode == Mode::RotorLoss;
     let mut y = rest_state();
     let rng = &mut slot.rng;
-    let mut u = |lo: f64, hi: f64| if perturb { rng.random_range(lo..hi) } else { 0.5 * (lo + hi) };
+    let mut u = |lo: f64, hi: f64| {
+        if perturb {
+            rng.random_range(lo..hi)
+        } else {
+            0.5 * (lo + hi)
+        }
+    };
     for k in 0..3 {
         y[POS + k] = cfg.target[k] + u(-0.1, 0.1);
     }
@@ -406,7 +439,11 @@ fn reset_slot(cfg: &EnvConfig, model: &Model, slot: &mut Slot, perturb: bool) {
         y[VEL + k] = u(-0.1, 0.1);
     }
     let deg = PI / 180.0;
-    let q = UnitQuaternion::from_euler_angles(u(-5.0 * deg, 5.0 * deg), u(-5.0 * deg, 5.0 * deg), u(-10.0 * deg, 10.0 * deg));
+    let q = UnitQuaternion::from_euler_angles(
+        u(-5.0 * deg, 5.0 * deg),
+        u(-5.0 * deg, 5.0 * deg),
+        u(-10.0 * deg, 10.0 * deg),
+    );
     y[QUAT] = q.w;
     y[QUAT + 1] = q.i;
     y[QUAT + 2] = q.j;
@@ -479,7 +516,11 @@ pub fn observe(cfg: &EnvConfig, y: &State, applied: &Inputs, failed: bool) -> [f
 
 /// Reward terms of a state: alive bonus and the weighted penalties (their sum is the reward).
 pub fn reward_terms(cfg: &EnvConfig, y: &State) -> [f64; N_TERMS] {
-    let e = Vector3::new(y[POS] - cfg.target[0], y[POS + 1] - cfg.target[1], y[POS + 2] - cfg.target[2]);
+    let e = Vector3::new(
+        y[POS] - cfg.target[0],
+        y[POS + 1] - cfg.target[1],
+        y[POS + 2] - cfg.target[2],
+    );
     let v = Vector3::new(y[VEL], y[VEL + 1], y[VEL + 2]);
     let w = Vector3::new(y[RATES], y[RATES + 1], y[RATES + 2]);
     let cos_tilt = attitude(y).to_rotation_matrix()[(2, 2)];
@@ -549,8 +590,14 @@ fn step_slot(cfg: &EnvConfig, model: &Model, slot: &mut Slot, action: &[f32; ACT
             diverged: out.diverged,
             steps: slot.steps,
         };
-        let (reward, terms, terminated, truncated, div, applied) =
-            (out.reward, out.terms, out.terminated, out.truncated, out.diverged, out.applied);
+        let (reward, terms, terminated, truncated, div, applied) = (
+            out.reward,
+            out.terms,
+            out.terminated,
+            out.truncated,
+            out.diverged,
+            out.applied,
+        );
         reset_slot(cfg, model, slot, true);
         let out = &mut slot.out;
         out.final_obs = final_obs;

@@ -81,7 +81,7 @@ pub fn rot_z(a: f64) -> Matrix3<f64> {
 
 /// Arm i's sign s_i = (−1)^i, i = 1..4.
 pub fn arm_sign(i: usize) -> f64 {
-    if i % 2 == 0 {
+    if i.is_multiple_of(2) {
         1.0
     } else {
         -1.0
@@ -327,11 +327,9 @@ impl Model {
         dy[QUAT + 2] = qd.j;
         dy[QUAT + 3] = qd.k;
         put3(&mut dy, RATES, &w_dot);
-        for k in 0..4 {
-            dy[CONE_ANGLE + k] = y[CONE_RATE + k];
-            dy[CONE_RATE + k] = cone_acc[k];
-            dy[ROTOR_RATE + k] = rotor_acc[k];
-        }
+        dy[CONE_ANGLE..CONE_ANGLE + 4].copy_from_slice(&y[CONE_RATE..CONE_RATE + 4]);
+        dy[CONE_RATE..CONE_RATE + 4].copy_from_slice(&cone_acc);
+        dy[ROTOR_RATE..ROTOR_RATE + 4].copy_from_slice(&rotor_acc);
         dy
     }
 
@@ -396,7 +394,8 @@ fn axpy(y: &State, a: f64, k: &State) -> State {
 /// Renormalises the attitude quaternion in place.
 #[inline]
 pub fn normalize_quaternion(y: &mut State) {
-    let n = (y[QUAT] * y[QUAT] + y[QUAT + 1] * y[QUAT + 1] + y[QUAT + 2] * y[QUAT + 2] + y[QUAT + 3] * y[QUAT + 3]).sqrt();
+    let n =
+        (y[QUAT] * y[QUAT] + y[QUAT + 1] * y[QUAT + 1] + y[QUAT + 2] * y[QUAT + 2] + y[QUAT + 3] * y[QUAT + 3]).sqrt();
     if n > 0.0 && n.is_finite() {
         for i in 0..4 {
             y[QUAT + i] /= n;

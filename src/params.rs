@@ -159,7 +159,11 @@ impl Params {
         }
         for (i, v) in self.body_inertia.iter().enumerate() {
             if !v.is_finite() || *v <= 0.0 {
-                return Err(Error::invalid(format!("body_inertia[{i}]"), v, "must be finite and > 0"));
+                return Err(Error::invalid(
+                    format!("body_inertia[{i}]"),
+                    v,
+                    "must be finite and > 0",
+                ));
             }
         }
         if !(0.0..FRAC_PI_4).contains(&self.phi) {

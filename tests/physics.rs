@@ -3,14 +3,19 @@
 use std::f64::consts::PI;
 
 use nalgebra::{UnitQuaternion, Vector3};
-use quadcone_gym::analysis::{fault_hover_cone_rate, fault_hover_oscillation_amplitude, hover_inputs, HOVER_CONE_ANGLES};
+use quadcone_gym::analysis::{
+    fault_hover_cone_rate, fault_hover_oscillation_amplitude, hover_inputs, HOVER_CONE_ANGLES,
+};
 use quadcone_gym::model::{attitude, euler_angles, rest_state, CONE_ANGLE, CONE_RATE, POS, QUAT, RATES, ROTOR_RATE};
 use quadcone_gym::{Batch, Model, Params, State};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
 fn params(phi: f64) -> Params {
-    Params { phi, ..Params::default() }
+    Params {
+        phi,
+        ..Params::default()
+    }
 }
 
 fn hover_state() -> State {
@@ -96,7 +101,11 @@ fn fault_hover_has_zero_mean_and_the_predicted_oscillation() {
             f += 0.05;
         }
         let expected = rate / (2.0 * PI);
-        assert!((best.0 - expected).abs() < 1.0, "phi={phi}: peak at {} Hz, expected {expected} Hz", best.0);
+        assert!(
+            (best.0 - expected).abs() < 1.0,
+            "phi={phi}: peak at {} Hz, expected {expected} Hz",
+            best.0
+        );
 
         // Amplitude by least squares on cos/sin at the cone rate over the integer-period window.
         let (mut c, mut s) = (0.0, 0.0);
@@ -107,7 +116,10 @@ fn fault_hover_has_zero_mean_and_the_predicted_oscillation() {
         }
         let amplitude = 2.0 * (c * c + s * s).sqrt() / m as f64;
         let closed = fault_hover_oscillation_amplitude(&p);
-        assert!(((amplitude - closed) / closed).abs() < 0.02, "phi={phi}: amplitude {amplitude}, g tan^2 phi = {closed}");
+        assert!(
+            ((amplitude - closed) / closed).abs() < 0.02,
+            "phi={phi}: amplitude {amplitude}, g tan^2 phi = {closed}"
+        );
     }
 }
 
@@ -174,12 +186,19 @@ fn angular_momentum_is_conserved_to_fourth_order() {
     for trial in 0..5 {
         let (model, y, u) = random_free_vehicle(&mut rng, 1e-3);
         let coarse = momentum_drift(&model, y, &u);
-        let fine_model = Model::new(Params { dt: 5e-4, ..*model.params() }).unwrap();
+        let fine_model = Model::new(Params {
+            dt: 5e-4,
+            ..*model.params()
+        })
+        .unwrap();
         let fine = momentum_drift(&fine_model, y, &u);
         assert!(coarse < 1e-6, "trial {trial}: relative drift {coarse} at dt = 1 ms");
         let ratio = coarse / fine;
         println!("trial {trial}: drift {coarse:.3e} at 1 ms, {fine:.3e} at 0.5 ms, ratio {ratio:.2}");
-        assert!((12.0..20.0).contains(&ratio), "trial {trial}: drift ratio {ratio} (coarse {coarse}, fine {fine})");
+        assert!(
+            (12.0..20.0).contains(&ratio),
+            "trial {trial}: drift ratio {ratio} (coarse {coarse}, fine {fine})"
+        );
     }
 }
 
@@ -252,7 +271,10 @@ fn batched_and_single_stepping_agree_bitwise_for_any_thread_count() {
             b.step(&flat, 10).unwrap();
         }
         for (i, (a, s)) in b.states().iter().zip(&single).enumerate() {
-            assert!(a.iter().zip(s).all(|(x, y)| x.to_bits() == y.to_bits()), "vehicle {i} differs with {threads} threads");
+            assert!(
+                a.iter().zip(s).all(|(x, y)| x.to_bits() == y.to_bits()),
+                "vehicle {i} differs with {threads} threads"
+            );
         }
     }
 }
@@ -260,25 +282,64 @@ fn batched_and_single_stepping_agree_bitwise_for_any_thread_count() {
 #[test]
 fn motor_lag_follows_a_first_order_response() {
     let tau = 0.02;
-    let model = Model::new(Params { rotor_motor_tau: tau, cone_motor_tau: tau, ..Params::default() }).unwrap();
+    let model = Model::new(Params {
+        rotor_motor_tau: tau,
+        cone_motor_tau: tau,
+        ..Params::default()
+    })
+    .unwrap();
     let mut y = hover_state();
     let u = [10.0, 10.0, 10.0, 10.0, 400.0, 400.0, 400.0, 400.0];
     for _ in 0..20 {
         model.step(&mut y, &u, 1);
     }
     let expected = 400.0 * (1.0 - (-0.02f64 / tau).exp());
-    assert!((y[ROTOR_RATE] - expected).abs() < 1e-4, "{} vs {expected}", y[ROTOR_RATE]);
+    assert!(
+        (y[ROTOR_RATE] - expected).abs() < 1e-4,
+        "{} vs {expected}",
+        y[ROTOR_RATE]
+    );
     assert!((y[CONE_RATE] - expected / 40.0).abs() < 1e-5);
 }
 
 #[test]
 fn invalid_parameters_name_the_field() {
     let cases: [(Params, &str); 5] = [
-        (Params { phi: PI / 4.0, ..Params::default() }, "phi"),
-        (Params { phi: -0.1, ..Params::default() }, "phi"),
-        (Params { mass: 0.0, ..Params::default() }, "mass"),
-        (Params { dt: -1e-3, ..Params::default() }, "dt"),
-        (Params { k_f: f64::NAN, ..Params::default() }, "k_f"),
+        (
+            Params {
+                phi: PI / 4.0,
+                ..Params::default()
+            },
+            "phi",
+        ),
+        (
+            Params {
+                phi: -0.1,
+                ..Params::default()
+            },
+            "phi",
+        ),
+        (
+            Params {
+                mass: 0.0,
+                ..Params::default()
+            },
+            "mass",
+        ),
+        (
+            Params {
+                dt: -1e-3,
+                ..Params::default()
+            },
+            "dt",
+        ),
+        (
+            Params {
+                k_f: f64::NAN,
+                ..Params::default()
+            },
+            "k_f",
+        ),
     ];
     for (p, field) in cases {
         let err = Model::new(p).unwrap_err().to_string();

@@ -30,11 +30,14 @@ fn params_from(kwargs: Option<&Bound<'_, PyDict>>, base: Params) -> PyResult<Par
                 continue;
             }
             if name == "body_inertia" {
-                let v: Vec<f64> = value
-                    .extract()
-                    .map_err(|_| PyTypeError::new_err(format!("body_inertia must be a sequence of 3 floats, got {value}")))?;
+                let v: Vec<f64> = value.extract().map_err(|_| {
+                    PyTypeError::new_err(format!("body_inertia must be a sequence of 3 floats, got {value}"))
+                })?;
                 if v.len() != 3 {
-                    return Err(PyValueError::new_err(format!("body_inertia must have 3 entries, got {}", v.len())));
+                    return Err(PyValueError::new_err(format!(
+                        "body_inertia must have 3 entries, got {}",
+                        v.len()
+                    )));
                 }
                 p.body_inertia = [v[0], v[1], v[2]];
                 continue;
@@ -46,11 +49,16 @@ fn params_from(kwargs: Option<&Bound<'_, PyDict>>, base: Params) -> PyResult<Par
                 )));
             };
             if value.is_instance_of::<pyo3::types::PyBool>() {
-                return Err(PyTypeError::new_err(format!("{name} must be a real number, got {value}")));
+                return Err(PyTypeError::new_err(format!(
+                    "{name} must be a real number, got {value}"
+                )));
             }
-            *slot = value
-                .extract::<f64>()
-                .map_err(|_| PyTypeError::new_err(format!("{name} must be a real number, got {}", value.repr().map(|r| r.to_string()).unwrap_or_default())))?;
+            *slot = value.extract::<f64>().map_err(|_| {
+                PyTypeError::new_err(format!(
+                    "{name} must be a real number, got {}",
+                    value.repr().map(|r| r.to_string()).unwrap_or_default()
+                ))
+            })?;
         }
     }
     p.validate()?;
@@ -69,19 +77,28 @@ fn params_dict<'py>(py: Python<'py>, p: &Params) -> PyResult<Bound<'py, PyDict>>
 
 fn check_shape(name: &str, shape: &[usize], expected: &[usize]) -> PyResult<()> {
     if shape != expected {
-        return Err(PyValueError::new_err(format!("{name} must have shape {expected:?}, got {shape:?}")));
+        return Err(PyValueError::new_err(format!(
+            "{name} must have shape {expected:?}, got {shape:?}"
+        )));
     }
     Ok(())
 }
 
 fn check_finite(name: &str, values: &[f64]) -> PyResult<()> {
     if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-        return Err(PyValueError::new_err(format!("{name} must be finite, got {} at flat index {i}", values[i])));
+        return Err(PyValueError::new_err(format!(
+            "{name} must be finite, got {} at flat index {i}",
+            values[i]
+        )));
     }
     Ok(())
 }
 
-fn rows<'py, const K: usize>(py: Python<'py>, data: impl Iterator<Item = [f64; K]>, n: usize) -> Bound<'py, PyArray2<f64>> {
+fn rows<'py, const K: usize>(
+    py: Python<'py>,
+    data: impl Iterator<Item = [f64; K]>,
+    n: usize,
+) -> Bound<'py, PyArray2<f64>> {
     let mut flat = Vec::with_capacity(n * K);
     for r in data {
         flat.extend_from_slice(&r);
@@ -145,12 +162,16 @@ impl Simulator {
     fn set_states(&mut self, states: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
         let n = self.batch.len();
         check_shape("states", states.shape(), &[n, STATE_LEN])?;
-        let s = states.as_slice().map_err(|_| PyValueError::new_err("states must be C-contiguous"))?;
+        let s = states
+            .as_slice()
+            .map_err(|_| PyValueError::new_err("states must be C-contiguous"))?;
         check_finite("states", s)?;
         for (i, row) in s.chunks_exact(STATE_LEN).enumerate() {
             let qn: f64 = row[QUAT..QUAT + 4].iter().map(|v| v * v).sum();
             if qn < 1e-24 {
-                return Err(PyValueError::new_err(format!("quaternion of vehicle {i} must be non-zero")));
+                return Err(PyValueError::new_err(format!(
+                    "quaternion of vehicle {i} must be non-zero"
+                )));
             }
         }
         for (dst, row) in self.batch.states_mut().iter_mut().zip(s.chunks_exact(STATE_LEN)) {
@@ -165,7 +186,9 @@ impl Simulator {
     #[pyo3(signature = (inputs, n=1))]
     fn step(&mut self, py: Python<'_>, inputs: PyReadonlyArray2<'_, f64>, n: usize) -> PyResult<()> {
         check_shape("inputs", inputs.shape(), &[self.batch.len(), N_INPUTS])?;
-        let u = inputs.as_slice().map_err(|_| PyValueError::new_err("inputs must be C-contiguous"))?;
+        let u = inputs
+            .as_slice()
+            .map_err(|_| PyValueError::new_err("inputs must be C-contiguous"))?;
         check_finite("inputs", u)?;
         if n > 100_000_000 {
             return Err(PyValueError::new_err(format!("n must be in 0..=100000000, got {n}")));
@@ -202,7 +225,11 @@ impl Simulator {
 
     /// Roll, pitch, yaw of eq. 17-18, shape (N, 3).
     fn euler<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        rows(py, self.batch.states().iter().map(model::euler_angles), self.batch.len())
+        rows(
+            py,
+            self.batch.states().iter().map(model::euler_angles),
+            self.batch.len(),
+        )
     }
 
     /// Total angular momentum (body + cones + rotors) in the world frame, shape (N, 3).
@@ -325,7 +352,10 @@ impl EnvCoreHandle {
 
     fn _check_index(&self, i: usize) -> PyResult<()> {
         if i >= self.core.len() {
-            return Err(PyIndexError::new_err(format!("env index {i} out of range 0..{}", self.core.len())));
+            return Err(PyIndexError::new_err(format!(
+                "env index {i} out of range 0..{}",
+                self.core.len()
+            )));
         }
         Ok(())
     }
@@ -347,10 +377,17 @@ impl EnvCoreHandle {
 
     /// Steps every environment; `actions` has shape (N, 8), finite (clipped to [-1, 1]).
     /// Returns (obs, reward, terminated, truncated); the rest is read with the other methods.
-    fn step<'py>(&mut self, py: Python<'py>, actions: PyReadonlyArray2<'py, f32>, autoreset: &str) -> PyResult<StepArrays<'py>> {
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: PyReadonlyArray2<'py, f32>,
+        autoreset: &str,
+    ) -> PyResult<StepArrays<'py>> {
         let mode = parse_autoreset(autoreset)?;
         check_shape("action", actions.shape(), &[self.core.len(), ACT_LEN])?;
-        let a = actions.as_slice().map_err(|_| PyValueError::new_err("action must be C-contiguous"))?;
+        let a = actions
+            .as_slice()
+            .map_err(|_| PyValueError::new_err("action must be C-contiguous"))?;
         let core = &mut self.core;
         py.detach(|| core.step(a, mode))?;
         Ok(self.outputs(py))
@@ -397,10 +434,22 @@ impl EnvCoreHandle {
             fo.extend_from_slice(&slot.out.final_obs);
         }
         d.set_item("final_observation", PyArray1::from_vec(py, fo).reshape([n, OBS_LEN])?)?;
-        d.set_item("final_terminated", PyArray1::from_iter(py, s.iter().map(|x| x.out.final_info.terminated)))?;
-        d.set_item("final_truncated", PyArray1::from_iter(py, s.iter().map(|x| x.out.final_info.truncated)))?;
-        d.set_item("final_diverged", PyArray1::from_iter(py, s.iter().map(|x| x.out.final_info.diverged)))?;
-        d.set_item("final_elapsed_steps", PyArray1::from_iter(py, s.iter().map(|x| x.out.final_info.steps)))?;
+        d.set_item(
+            "final_terminated",
+            PyArray1::from_iter(py, s.iter().map(|x| x.out.final_info.terminated)),
+        )?;
+        d.set_item(
+            "final_truncated",
+            PyArray1::from_iter(py, s.iter().map(|x| x.out.final_info.truncated)),
+        )?;
+        d.set_item(
+            "final_diverged",
+            PyArray1::from_iter(py, s.iter().map(|x| x.out.final_info.diverged)),
+        )?;
+        d.set_item(
+            "final_elapsed_steps",
+            PyArray1::from_iter(py, s.iter().map(|x| x.out.final_info.steps)),
+        )?;
         Ok(d)
     }
 
@@ -415,7 +464,9 @@ impl EnvCoreHandle {
     fn set_state(&mut self, i: usize, state: PyReadonlyArray1<'_, f64>) -> PyResult<()> {
         self._check_index(i)?;
         check_shape("state", state.shape(), &[STATE_LEN])?;
-        let s = state.as_slice().map_err(|_| PyValueError::new_err("state must be C-contiguous"))?;
+        let s = state
+            .as_slice()
+            .map_err(|_| PyValueError::new_err("state must be C-contiguous"))?;
         check_finite("state", s)?;
         let qn: f64 = s[QUAT..QUAT + 4].iter().map(|v| v * v).sum();
         if qn < 1e-24 {
@@ -446,15 +497,28 @@ impl EnvCoreHandle {
         };
         d.set_item("arm_tips", rows(py, (0..4).map(|k| world(m.arm_tip(k))), 4))?;
         d.set_item("cone_axes", rows(py, (0..4).map(|k| world(m.cone_axis(k))), 4))?;
-        d.set_item("rotor_axes", rows(py, (0..4).map(|k| world(m.arm_state(y, k).rotor_axis)), 4))?;
-        d.set_item("thrusts", PyArray1::from_iter(py, (0..4).map(|k| m.arm_state(y, k).thrust)))?;
+        d.set_item(
+            "rotor_axes",
+            rows(py, (0..4).map(|k| world(m.arm_state(y, k).rotor_axis)), 4),
+        )?;
+        d.set_item(
+            "thrusts",
+            PyArray1::from_iter(py, (0..4).map(|k| m.arm_state(y, k).thrust)),
+        )?;
         Ok(d)
     }
 
     /// Motor rates (length 8) that `action` maps to with healthy or failed rotors.
-    fn map_action<'py>(&self, py: Python<'py>, action: PyReadonlyArray1<'_, f64>, rotor_failed: bool) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn map_action<'py>(
+        &self,
+        py: Python<'py>,
+        action: PyReadonlyArray1<'_, f64>,
+        rotor_failed: bool,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         check_shape("action", action.shape(), &[ACT_LEN])?;
-        let a = action.as_slice().map_err(|_| PyValueError::new_err("action must be C-contiguous"))?;
+        let a = action
+            .as_slice()
+            .map_err(|_| PyValueError::new_err("action must be C-contiguous"))?;
         check_finite("action", a)?;
         let mut arr = [0.0; ACT_LEN];
         arr.copy_from_slice(a);
@@ -477,7 +541,10 @@ fn hover_rotor_rates(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<(f64, f64)>
 #[pyfunction]
 #[pyo3(signature = (**kwargs))]
 fn hover_inputs<'py>(py: Python<'py>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    Ok(PyArray1::from_slice(py, &analysis::hover_inputs(&analysis_params(kwargs)?)))
+    Ok(PyArray1::from_slice(
+        py,
+        &analysis::hover_inputs(&analysis_params(kwargs)?),
+    ))
 }
 
 /// Fault-hover cone rate θ̇_c(φ) solving eq. 32-33 [rad/s].
@@ -496,7 +563,9 @@ fn fault_hover_oscillation_amplitude(kwargs: Option<&Bound<'_, PyDict>>) -> PyRe
 
 fn check_phi(phi: f64) -> PyResult<()> {
     if !(0.0..=std::f64::consts::FRAC_PI_4).contains(&phi) {
-        return Err(PyValueError::new_err(format!("phi = {phi} is invalid: must lie in [0, pi/4]")));
+        return Err(PyValueError::new_err(format!(
+            "phi = {phi} is invalid: must lie in [0, pi/4]"
+        )));
     }
     Ok(())
 }
@@ -523,7 +592,9 @@ fn centripetal_force(phi: f64, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<f
 fn trade_off_cost(phi: f64, mu: f64, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<f64> {
     check_phi(phi)?;
     if !mu.is_finite() || mu < 0.0 {
-        return Err(PyValueError::new_err(format!("mu = {mu} is invalid: must be finite and >= 0")));
+        return Err(PyValueError::new_err(format!(
+            "mu = {mu} is invalid: must be finite and >= 0"
+        )));
     }
     Ok(analysis::trade_off_cost(&analysis_params(kwargs)?, phi, mu))
 }
@@ -551,7 +622,12 @@ fn clip_admissible(cone_rate: f64, rotor_rate: f64, rotor_failed: bool, allow_re
             "cone_rate and rotor_rate must be finite, got ({cone_rate}, {rotor_rate})"
         )));
     }
-    Ok(analysis::clip_admissible(cone_rate, rotor_rate, rotor_failed, allow_reverse))
+    Ok(analysis::clip_admissible(
+        cone_rate,
+        rotor_rate,
+        rotor_failed,
+        allow_reverse,
+    ))
 }
 
 /// The default parameters (Fig. 9, φ = π/10, 1 ms step, ideal motors) as a dict.

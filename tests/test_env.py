@@ -1,0 +1,312 @@
+"""QuadCone-v0: Gymnasium semantics, eq. 37 on every applied input, seeding, modes, vector envs."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from gymnasium.vector import AutoresetMode
+
+import quadcone_gym as qg
+from quadcone_gym import MODES, QuadConeEnv, QuadConeVectorEnv
+
+
+def applied_rates_admissible(rates: np.ndarray, failed: bool) -> bool:
+    return all(qg.is_admissible(float(rates[k]), float(rates[4 + k]), failed) for k in range(4))
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_gymnasium_env_checker(mode: str) -> None:
+    env = QuadConeEnv(mode=mode)
+    gym_check_env(env, skip_render_check=True)
+    env = gym.make("QuadCone-v0", mode=mode)
+    gym_check_env(env.unwrapped)
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_sb3_env_checker(mode: str) -> None:
+    sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
+    sb3_checker.check_env(QuadConeEnv(mode=mode), warn=True)
+
+
+def test_registration_and_time_limit() -> None:
+    env = gym.make("QuadCone-v0")
+    assert env.spec is not None and env.spec.max_episode_steps == 1000
+    env.reset(seed=1, options={"perturb": False})
+    action = env.unwrapped.open_loop_action()  # type: ignore[attr-defined]
+    for k in range(1000):
+        _, _, terminated, truncated, _ = env.step(action)
+        assert not terminated
+        assert truncated == (k == 999)
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_random_actions_stay_admissible_and_in_space(mode: str) -> None:
+    env = gym.make("QuadCone-v0", mode=mode, fault_window=(0.5, 2.0))
+    env.action_space.seed(0)
+    obs, info = env.reset(seed=0)
+    space = env.observation_space
+    episodes = 0
+    for _ in range(10_000):
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        assert space.contains(obs)
+        assert np.all(np.isfinite(obs)) and math.isfinite(reward)
+        assert applied_rates_admissible(info["applied_rates"], info["rotor_failed"])
+        if mode == "rotor_loss":
+            assert info["rotor_failed"]
+        if mode == "healthy":
+            assert not info["rotor_failed"]
+        if terminated or truncated:
+            episodes += 1
+            obs, info = env.reset()
+    assert episodes > 0
+
+
+def test_out_of_range_actions_are_clipped_and_nan_is_rejected() -> None:
+    env = QuadConeEnv()
+    env.reset(seed=0)
+    _, _, _, _, a = env.step(np.full(8, 5.0, dtype=np.float32))
+    env.reset(seed=0)
+    _, _, _, _, b = env.step(np.ones(8, dtype=np.float32))
+    np.testing.assert_array_equal(a["applied_rates"], b["applied_rates"])
+    before = env.state().copy()
+    for bad in (np.nan, np.inf, -np.inf):
+        action = np.zeros(8, dtype=np.float32)
+        action[3] = bad
+        with pytest.raises(ValueError, match="action"):
+            env.step(action)
+    with pytest.raises(ValueError, match="action"):
+        env.step(np.zeros(7))
+    with pytest.raises(TypeError, match="action"):
+        env.step(["a"] * 8)
+    np.testing.assert_array_equal(env.state(), before)
+
+
+def rollout(env: gym.Env, seed: int, steps: int = 200) -> np.ndarray:
+    obs, _ = env.reset(seed=seed)
+    rng = np.random.default_rng(123)
+    out = [obs]
+    for _ in range(steps):
+        obs, _, terminated, truncated, _ = env.step(rng.uniform(-0.2, 0.2, 8).astype(np.float32))
+        out.append(obs)
+        if terminated or truncated:
+            break
+    return np.array(out)
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_same_seed_same_trajectory_other_seed_other(mode: str) -> None:
+    a = rollout(QuadConeEnv(mode=mode), 5)
+    b = rollout(QuadConeEnv(mode=mode), 5)
+    c = rollout(QuadConeEnv(mode=mode), 6)
+    np.testing.assert_array_equal(a, b)
+    assert a.shape != c.shape or not np.array_equal(a, c)
+
+
+def test_rotor_loss_open_loop_stays_up_from_the_nominal_start() -> None:
+    env = gym.make("QuadCone-v0", mode="rotor_loss")
+    obs, info = env.reset(seed=0, options={"perturb": False})
+    assert info["rotor_failed"]
+    start = env.unwrapped.state()[:3].copy()  # type: ignore[attr-defined]
+    action = env.unwrapped.open_loop_action()  # type: ignore[attr-defined]
+    worst = 0.0
+    for _ in range(100):  # 1 s at 100 Hz
+        obs, _, terminated, _, info = env.step(action)
+        assert not terminated
+        np.testing.assert_allclose(info["applied_rates"][:4], qg.fault_hover_cone_rate())
+        assert np.all(info["applied_rates"][4:] == 0.0)
+        worst = max(worst, float(np.linalg.norm(env.unwrapped.state()[:3] - start)))  # type: ignore[attr-defined]
+    assert worst < 0.2
+
+
+def test_fault_injection_kills_the_rotors_at_the_drawn_instant() -> None:
+    window = (1.0, 3.0)
+    instants = set()
+    for seed in range(8):
+        env = gym.make("QuadCone-v0", mode="fault_injection", fault_window=window)
+        _, info = env.reset(seed=seed)
+        t_fault = info["fault_time"]
+        assert window[0] <= t_fault <= window[1]
+        instants.add(t_fault)
+        action = np.zeros(8, dtype=np.float32)
+        for k in range(400):
+            t_start = k * 0.01  # the step's start time
+            _, _, terminated, _, info = env.step(action)
+            if t_start >= t_fault - 1e-9:
+                assert info["rotor_failed"]
+                assert np.all(info["applied_rates"][4:] == 0.0)
+                assert np.all(env.unwrapped.state()[21:25] == 0.0)  # type: ignore[attr-defined]
+            else:
+                assert not info["rotor_failed"]
+                assert np.all(info["applied_rates"][4:] > 0.0)
+            if terminated:
+                break
+    assert len(instants) > 1
+
+
+def test_divergence_terminates_with_finite_observations() -> None:
+    env = QuadConeEnv()
+    env.reset(seed=0)
+    state = env.state()
+    state[10:13] = [1e200, -1e200, 1e200]  # enormous body rates
+    env.set_state(state)
+    obs, reward, terminated, truncated, info = env.step(np.zeros(8, dtype=np.float32))
+    assert terminated and not truncated and info["diverged"]
+    assert np.all(np.isfinite(obs)) and env.observation_space.contains(obs) and reward == 0.0
+
+
+def test_render_rgb_array_changes_when_the_vehicle_moves() -> None:
+    pytest.importorskip("pygame")
+    env = gym.make("QuadCone-v0", mode="rotor_loss", render_mode="rgb_array")
+    env.reset(seed=0)
+    first = env.render()
+    assert isinstance(first, np.ndarray) and first.dtype == np.uint8 and first.ndim == 3 and first.shape[2] == 3
+    for _ in range(60):
+        env.step(np.full(8, -1.0, dtype=np.float32))  # cone motors stopped: it falls
+    second = env.render()
+    assert second.shape == first.shape and not np.array_equal(first, second)
+
+
+def test_record_video(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    pytest.importorskip("pygame")
+    pytest.importorskip("moviepy")
+    from gymnasium.wrappers import RecordVideo
+
+    env = RecordVideo(gym.make("QuadCone-v0", render_mode="rgb_array"), str(tmp_path), disable_logger=True)
+    env.reset(seed=0)
+    for _ in range(20):
+        env.step(env.action_space.sample())
+    env.close()
+    assert list(tmp_path.glob("*.mp4"))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "match"),
+    [
+        ({"mode": "broken"}, ValueError, "mode"),
+        ({"phi": 1.0}, ValueError, "phi"),
+        ({"fault_window": (3.0, 1.0)}, ValueError, "fault_window"),
+        ({"target": (0.0, 0.0)}, ValueError, "target"),
+        ({"render_mode": "ascii"}, ValueError, "render_mode"),
+        ({"colour": "red"}, TypeError, "colour"),
+        ({"mass": -1.0}, ValueError, "mass"),
+        ({"motor_tau": -0.1}, ValueError, "motor_tau"),
+        ({"rotor_rate_max": 100.0}, ValueError, "rotor_rate_max"),
+    ],
+)
+def test_bad_constructor_arguments(kwargs: dict, error: type, match: str) -> None:
+    with pytest.raises(error, match=match):
+        gym.make("QuadCone-v0", **kwargs)
+
+
+def test_bad_reset_options() -> None:
+    env = QuadConeEnv()
+    with pytest.raises(ValueError, match="shake"):
+        env.reset(options={"shake": True})
+    with pytest.raises(TypeError, match="perturb"):
+        env.reset(options={"perturb": "no"})
+
+
+# ---------------------------------------------------------------------------------------------- vector
+
+
+def single_trajectories(mode: str, seeds: list[int], actions: np.ndarray) -> list[list[tuple]]:
+    """Per seed, the (obs, reward, terminated, truncated) of a single env under the action rows."""
+    out = []
+    for i, seed in enumerate(seeds):
+        env = gym.make("QuadCone-v0", mode=mode, max_episode_steps=30)
+        obs, _ = env.reset(seed=seed)
+        traj = [(obs, 0.0, False, False)]
+        for a in actions[:, i]:
+            obs, r, te, tr, _ = env.step(a)
+            traj.append((obs, r, te, tr))
+            if te or tr:
+                break
+        out.append(traj)
+    return out
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_vector_env_matches_single_envs_bitwise(mode: str) -> None:
+    n, steps = 4, 30
+    rng = np.random.default_rng(9)
+    actions = rng.uniform(-0.3, 0.3, (steps, n, 8)).astype(np.float32)
+    singles = single_trajectories(mode, [100 + i for i in range(n)], actions)
+    for threads in (1, 2):
+        venv = gym.make_vec("QuadCone-v0", num_envs=n, vectorization_mode="vector_entry_point",
+                            mode=mode, max_episode_steps=30, num_threads=threads)
+        assert isinstance(venv.unwrapped, QuadConeVectorEnv)
+        obs, _ = venv.reset(seed=100)
+        for i in range(n):
+            np.testing.assert_array_equal(obs[i], singles[i][0][0])
+        for k in range(steps):
+            obs, rew, te, tr, _ = venv.step(actions[k])
+            for i in range(n):
+                if k + 1 < len(singles[i]):
+                    s_obs, s_r, s_te, s_tr = singles[i][k + 1]
+                    np.testing.assert_array_equal(obs[i], s_obs)
+                    assert rew[i] == s_r and te[i] == s_te and tr[i] == s_tr
+        venv.close()
+
+
+def test_vector_env_next_step_autoreset() -> None:
+    venv = QuadConeVectorEnv(3, max_episode_steps=5)
+    assert venv.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    venv.reset(seed=0)
+    a = np.zeros((3, 8), dtype=np.float32)
+    for _ in range(4):
+        _, _, te, tr, _ = venv.step(a)
+        assert not (te | tr).any()
+    _, _, te, tr, _ = venv.step(a)
+    assert tr.all() and not te.any()
+    obs, rew, te, tr, info = venv.step(a)  # the autoreset step: first observations, reward 0
+    assert not (te | tr).any() and np.all(rew == 0.0)
+    assert np.all(info["time"] == 0.0)
+    ref = QuadConeEnv()
+    ref.reset(seed=0)
+    for _ in range(5):
+        ref.step(a[0])
+    ref_obs, _ = ref.reset()  # the same generator draws the next start
+    np.testing.assert_array_equal(obs[0], ref_obs)
+
+
+def test_vector_env_same_step_autoreset_and_lone_reset_of_a_diverged_sub_env() -> None:
+    venv = QuadConeVectorEnv(3, autoreset_mode=AutoresetMode.SAME_STEP)
+    venv.reset(seed=0)
+    state = venv._core.state(1)
+    state[10:13] = 1e200
+    venv._core.set_state(1, state)
+    before = [venv._core.state(i) for i in (0, 2)]
+    obs, rew, te, tr, info = venv.step(np.zeros((3, 8), dtype=np.float32))
+    assert te.tolist() == [False, True, False] and info["diverged"].tolist() == [False, True, False]
+    assert info["_final_obs"].tolist() == [False, True, False]
+    assert np.all(np.isfinite(obs)) and np.isfinite(info["final_obs"][1]).all()
+    assert info["time"][1] == 0.0 and info["time"][0] == pytest.approx(0.01)  # only sub-env 1 was reset
+    for i, b in zip((0, 2), before):
+        assert not np.array_equal(venv._core.state(i), b)  # the others simply stepped on
+
+
+def test_sb3_vec_env_conventions() -> None:
+    pytest.importorskip("stable_baselines3")
+    from quadcone_gym.sb3 import QuadConeSB3VecEnv
+
+    venv = QuadConeSB3VecEnv(2, max_episode_steps=4, mode="rotor_loss")
+    venv.seed(7)
+    obs = venv.reset()
+    single = QuadConeEnv(mode="rotor_loss")
+    s_obs, _ = single.reset(seed=8)
+    np.testing.assert_array_equal(obs[1], s_obs)
+    actions = np.zeros((2, 8), dtype=np.float32)
+    for k in range(4):
+        obs, rew, dones, infos = venv.step(actions)
+        s_obs, s_rew, _, _, _ = single.step(actions[1])
+        if k < 3:
+            np.testing.assert_array_equal(obs[1], s_obs)
+            assert not dones.any()
+    assert dones.all()
+    assert all(info["TimeLimit.truncated"] for info in infos)
+    np.testing.assert_array_equal(infos[1]["terminal_observation"], s_obs)
+    assert not np.array_equal(obs[1], s_obs)  # already the next episode's start
