@@ -26,7 +26,7 @@ def as_real_array(
         raise TypeError(f"{name} must contain real numbers, got dtype {arr.dtype} ({value!r})")
     if arr.shape != shape:
         raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
-    out = np.ascontiguousarray(arr, dtype=dtype)
+    out: NDArray[Any] = np.ascontiguousarray(arr, dtype=dtype)
     if finite and not np.all(np.isfinite(out)):
         bad = np.flatnonzero(~np.isfinite(out))[0]
         raise ValueError(f"{name} must be finite, got {out.flat[bad]} at flat index {bad}")

@@ -75,7 +75,7 @@ class Renderer:
         pos = np.asarray(geometry["position"])
         tips = pos + np.asarray(geometry["arm_tips"])
         # Shadow.
-        shadow = [self.project([p[0], p[1], ground]) for p in tips]
+        shadow = [self.project(np.array([p[0], p[1], ground])) for p in tips]
         pg.draw.polygon(s, (205, 205, 200), shadow)
         # Body and arms.
         for k, tip in enumerate(tips):

@@ -63,7 +63,7 @@ class QuadConeSB3VecEnv(VecEnv):
         done = terminated | truncated
         d = self._core.details()
         infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
-        for i in np.flatnonzero(done):
+        for i in map(int, np.flatnonzero(done)):
             infos[i]["terminal_observation"] = d["final_observation"][i]
             infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
             infos[i]["diverged"] = bool(d["final_diverged"][i])

@@ -285,7 +285,7 @@ def test_vector_env_same_step_autoreset_and_lone_reset_of_a_diverged_sub_env() -
     assert info["_final_obs"].tolist() == [False, True, False]
     assert np.all(np.isfinite(obs)) and np.isfinite(info["final_obs"][1]).all()
     assert info["time"][1] == 0.0 and info["time"][0] == pytest.approx(0.01)  # only sub-env 1 was reset
-    for i, b in zip((0, 2), before):
+    for i, b in zip((0, 2), before, strict=True):
         assert not np.array_equal(venv._core.state(i), b)  # the others simply stepped on
 
 

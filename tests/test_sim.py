@@ -76,7 +76,7 @@ def test_admissible_region_of_eq_37() -> None:
     assert not qg.is_admissible(1.0, 5.0, rotor_failed=True)
     rng = np.random.default_rng(0)
     for c, w, failed in zip(rng.uniform(-500, 500, 2000), rng.uniform(-100, 900, 2000),
-                            rng.integers(0, 2, 2000)):
+                            rng.integers(0, 2, 2000), strict=True):
         cc, ww = qg.clip_admissible(c, w, bool(failed))
         assert qg.is_admissible(cc, ww, bool(failed))
         assert qg.clip_admissible(cc, ww, bool(failed)) == (cc, ww)  # a projection: idempotent

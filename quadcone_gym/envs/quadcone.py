@@ -60,7 +60,7 @@ def make_core(num_envs: int, num_threads: int, max_steps: int, *, mode: str = "h
     if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 1:
         raise ValueError(f"substeps = {substeps!r} is invalid: must be an int >= 1")
     return _core.EnvCoreHandle(
-        mode, num_envs, num_threads, int(substeps), tuple(float(v) for v in tgt),
+        mode, num_envs, num_threads, int(substeps), (float(tgt[0]), float(tgt[1]), float(tgt[2])),
         (float(window[0]), float(window[1])), int(max_steps), terminate_distance,
         bool(allow_reverse_cone), phi=phi, cone_motor_tau=cone_tau, rotor_motor_tau=rotor_tau, **params,
     )
@@ -214,8 +214,8 @@ class QuadConeEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.mode = mode
         self.render_mode = render_mode
         self.render_size = (int(render_size[0]), int(render_size[1]))
-        self.observation_space = observation_space(self._core)
-        self.action_space = action_space()
+        self.observation_space = observation_space(self._core)  # type: ignore[assignment]
+        self.action_space = action_space()  # type: ignore[assignment]
         self._renderer: Any = None
         self._seeded = False
         self._last_obs: NDArray[np.float32] | None = None
@@ -264,7 +264,7 @@ class QuadConeEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             "time": int(d["elapsed_steps"][0]) * self.control_dt,
         }
         if not reset:
-            info["reward_terms"] = {k: float(v) for k, v in zip(_core.REWARD_TERMS, d["reward_terms"][0])}
+            info["reward_terms"] = {k: float(v) for k, v in zip(_core.REWARD_TERMS, d["reward_terms"][0], strict=True)}
         return info
 
     def state(self) -> NDArray[np.float64]:

@@ -150,7 +150,7 @@ class QuadConeVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDAr
         failed = self._core.details()["rotor_failed"]
         return np.stack([open_loop_action(self._core, bool(f)) for f in failed])
 
-    def render(self) -> NDArray[np.uint8] | None:
+    def render(self) -> Any:
         if self.render_mode != "rgb_array":
             return None
         from ..render import Renderer
