@@ -1,0 +1,371 @@
+"""Measure hover on ``QuadCone-v0`` by the project's one evaluation protocol (EVALUATION.md).
+
+For each requested mode, every controller flies the episodes with reset seeds 1000, 1001, ... (100 by
+default) of ``gym.make("QuadCone-v0", mode=mode)`` with its defaults, one episode after another:
+
+- ``ppo``: the trained policy ``models/<mode>/model.zip`` (deterministic actions; observations
+  normalised with the ``vecnormalize.pkl`` beside it when present),
+- ``open_loop``: the paper's open-loop inputs, ``env.unwrapped.open_loop_action()`` at every step
+  (eq. 28-29 while the rotors are healthy, eq. 30-33 once they have failed),
+- ``zero``: the zero action.
+
+Per episode: ``return`` (sum of the env's reward), ``survived`` (reached the time limit without
+termination), ``success`` (survived, and ``info["distance"]`` at reset and after every step never
+above 0.5 m), ``pos_rms`` (RMS of those distances, m) and ``max_tilt`` (largest angle between body Z
+and world Z over the reset and every step, deg; ``cos tilt = obs[14]``, the (3, 3) entry of the
+row-major rotation matrix at obs[6:15]).
+
+Writes ``results.json`` (rows and per-episode records), ``results.md`` (the table) and
+``trajectories_<mode>.png`` into ``--out`` (default ``docs/results/``) and prints the table.
+
+Example::
+
+    python train/evaluate.py                      # all modes, all controllers, 100 episodes
+    python train/evaluate.py --modes rotor_loss --controllers ppo --episodes 10
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import shlex
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+import quadcone_gym  # noqa: F401  (registers QuadCone-v0)
+
+MODES = ("healthy", "rotor_loss", "fault_injection")
+CONTROLLERS = ("ppo", "open_loop", "zero")
+ENV_ID = "QuadCone-v0"
+FIRST_SEED = 1000
+N_EPISODES = 100
+SUCCESS_DISTANCE = 0.5
+COS_TILT_INDEX = 14
+
+Policy = Any  # a callable obs -> action
+
+
+@dataclass
+class Episode:
+    """One evaluation episode's record (EVALUATION.md)."""
+
+    seed: int
+    ret: float
+    survived: bool
+    success: bool
+    pos_rms: float
+    max_tilt: float
+    steps: int
+    max_distance: float
+    fault_time: float | None = None
+
+
+@dataclass
+class Trace:
+    """The time series of one episode for plotting."""
+
+    time: list[float] = field(default_factory=list)
+    distance: list[float] = field(default_factory=list)
+    tilt: list[float] = field(default_factory=list)
+    rates: list[list[float]] = field(default_factory=list)
+
+
+def tilt_deg(obs: NDArray[np.float32]) -> float:
+    """Angle between body Z and world Z (deg) from the observation's rotation matrix."""
+    return math.degrees(math.acos(max(-1.0, min(1.0, float(obs[COS_TILT_INDEX])))))
+
+
+def vecnormalize_path(model_path: Path) -> Path:
+    """The normalisation statistics saved beside a model: ``model.zip`` -> ``vecnormalize.pkl``,
+    ``best_model.zip`` -> ``best_vecnormalize.pkl``."""
+    return model_path.with_name(model_path.stem.replace("model", "vecnormalize") + ".pkl")
+
+
+class PPOPolicy:
+    """A saved SB3 PPO model as a deterministic obs -> action function."""
+
+    def __init__(self, model_path: Path) -> None:
+        import torch
+        from stable_baselines3 import PPO
+
+        torch.set_num_threads(1)
+        self.model = PPO.load(str(model_path), device="cpu")
+        self.vecnormalize: Any = None
+        vn_path = vecnormalize_path(model_path)
+        if vn_path.exists():
+            from stable_baselines3.common.vec_env import VecNormalize
+
+            from quadcone_gym.sb3 import QuadConeSB3VecEnv
+
+            self.vecnormalize = VecNormalize.load(str(vn_path), QuadConeSB3VecEnv(1))
+            self.vecnormalize.training = False
+        self.vecnormalize_file = vn_path if self.vecnormalize is not None else None
+
+    def __call__(self, obs: NDArray[np.float32], env: gym.Env[Any, Any]) -> NDArray[np.float32]:
+        x = self.vecnormalize.normalize_obs(obs[None, :]) if self.vecnormalize is not None else obs[None, :]
+        action, _ = self.model.predict(x, deterministic=True)
+        return np.asarray(action[0], dtype=np.float32)
+
+
+def open_loop_policy(obs: NDArray[np.float32], env: gym.Env[Any, Any]) -> NDArray[np.float32]:
+    return np.asarray(env.unwrapped.open_loop_action(), dtype=np.float32)  # type: ignore[attr-defined]
+
+
+def zero_policy(obs: NDArray[np.float32], env: gym.Env[Any, Any]) -> NDArray[np.float32]:
+    return np.zeros(8, dtype=np.float32)
+
+
+def run_episode(env: gym.Env[Any, Any], policy: Policy, seed: int,
+                trace: Trace | None = None) -> Episode:
+    """Flies one episode from ``env.reset(seed=seed)`` and records it."""
+    obs, info = env.reset(seed=seed)
+    distances = [float(info["distance"])]
+    tilts = [tilt_deg(obs)]
+    if trace is not None:
+        trace.time.append(float(info["time"]))
+        trace.distance.append(distances[-1])
+        trace.tilt.append(tilts[-1])
+        trace.rates.append([float(v) for v in info["applied_rates"]])
+    ret = 0.0
+    steps = 0
+    terminated = truncated = False
+    while not (terminated or truncated):
+        obs, reward, terminated, truncated, info = env.step(policy(obs, env))
+        ret += float(reward)
+        steps += 1
+        distances.append(float(info["distance"]))
+        tilts.append(tilt_deg(obs))
+        if trace is not None:
+            trace.time.append(float(info["time"]))
+            trace.distance.append(distances[-1])
+            trace.tilt.append(tilts[-1])
+            trace.rates.append([float(v) for v in info["applied_rates"]])
+    survived = bool(truncated and not terminated)
+    d = np.asarray(distances)
+    fault_time = float(info["fault_time"])
+    return Episode(
+        seed=seed, ret=ret, survived=survived,
+        success=survived and bool(d.max() <= SUCCESS_DISTANCE),
+        pos_rms=float(np.sqrt(np.mean(d**2))), max_tilt=float(max(tilts)), steps=steps,
+        max_distance=float(d.max()), fault_time=fault_time if math.isfinite(fault_time) else None,
+    )
+
+
+def evaluate(mode: str, policy: Policy, seeds: list[int],
+             trace_seeds: tuple[int, ...] = ()) -> tuple[list[Episode], dict[int, Trace]]:
+    """Runs ``policy`` on the given reset seeds of ``QuadCone-v0`` in ``mode`` (one env, in order)."""
+    env = gym.make(ENV_ID, mode=mode)
+    episodes: list[Episode] = []
+    traces: dict[int, Trace] = {}
+    for seed in seeds:
+        trace = Trace() if seed in trace_seeds else None
+        episodes.append(run_episode(env, policy, seed, trace))
+        if trace is not None:
+            traces[seed] = trace
+    env.close()
+    return episodes, traces
+
+
+def summarize(episodes: list[Episode]) -> dict[str, float]:
+    rets = np.array([e.ret for e in episodes])
+    return {
+        "return_mean": float(rets.mean()),
+        "return_std": float(rets.std()),
+        "success_rate": float(np.mean([e.success for e in episodes])),
+        "survived_rate": float(np.mean([e.survived for e in episodes])),
+        "pos_rms_mean": float(np.mean([e.pos_rms for e in episodes])),
+        "max_tilt_mean": float(np.mean([e.max_tilt for e in episodes])),
+    }
+
+
+def row_command(mode: str, controller: str, model: str | None, episodes: int) -> str:
+    """The command that reproduces one row on its own."""
+    cmd = ["python", "train/evaluate.py", "--modes", mode, "--controllers", controller]
+    if controller == "ppo" and model is not None and model != f"models/{mode}/model.zip":
+        cmd += ["--model", f"{mode}={model}"]
+    if episodes != N_EPISODES:
+        cmd += ["--episodes", str(episodes)]
+    return " ".join(shlex.quote(c) for c in cmd)
+
+
+def training_record(model_path: Path) -> dict[str, Any] | None:
+    for name in ("training.json", "TRAINING.json"):
+        p = model_path.parent / name
+        if p.exists():
+            with open(p) as f:
+                rec: dict[str, Any] = json.load(f)
+            return rec
+    return None
+
+
+def display_path(path: Path) -> str:
+    try:
+        return str(path.resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
+
+
+def markdown_table(rows: list[dict[str, Any]]) -> str:
+    lines = [
+        "| mode | controller | return (mean ± std) | success | survived | pos_rms [m] | max_tilt [deg] "
+        "| command |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['mode']} | {r['controller']} | {r['return_mean']:.1f} ± {r['return_std']:.1f} "
+            f"| {100 * r['success_rate']:.0f} % | {100 * r['survived_rate']:.0f} % "
+            f"| {r['pos_rms_mean']:.3f} | {r['max_tilt_mean']:.1f} | `{r['command']}` |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def plot_traces(mode: str, traces: dict[str, dict[int, Trace]], path: Path) -> None:
+    """Distance to target, tilt and applied motor rates against time for a few episodes."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    controllers = [c for c in CONTROLLERS if c in traces and traces[c]]
+    fig, axes = plt.subplots(3, len(controllers), figsize=(5.0 * len(controllers), 8.5), squeeze=False,
+                             sharex=True)
+    for j, c in enumerate(controllers):
+        ax_d, ax_t, ax_r = axes[:, j]
+        for seed, tr in sorted(traces[c].items()):
+            ax_d.plot(tr.time, tr.distance, lw=1, label=f"seed {seed}")
+            ax_t.plot(tr.time, tr.tilt, lw=1, label=f"seed {seed}")
+        first_seed = min(traces[c])
+        tr = traces[c][first_seed]
+        rates = np.asarray(tr.rates)
+        for k in range(4):
+            ax_r.plot(tr.time, rates[:, k], lw=0.8, label=f"cone {k + 1}")
+        for k in range(4):
+            ax_r.plot(tr.time, rates[:, 4 + k], lw=0.8, ls="--", label=f"rotor {k + 1}")
+        ax_d.axhline(SUCCESS_DISTANCE, color="k", lw=0.6, ls=":")
+        ax_d.set_title(f"{mode}: {c}")
+        ax_d.set_ylabel("distance to target [m]")
+        ax_t.set_ylabel("tilt [deg]")
+        ax_r.set_ylabel(f"applied rates, seed {first_seed} [rad/s]")
+        ax_r.set_xlabel("time [s]")
+        ax_d.legend(fontsize=7)
+        ax_r.legend(fontsize=6, ncol=2)
+        for ax in (ax_d, ax_t, ax_r):
+            ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def parse_model_overrides(items: list[str]) -> dict[str, Path]:
+    out: dict[str, Path] = {}
+    for item in items:
+        mode, sep, path = item.partition("=")
+        if not sep or mode not in MODES:
+            raise SystemExit(f"--model expects MODE=PATH with MODE in {', '.join(MODES)}, got {item!r}")
+        out[mode] = Path(path)
+    return out
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        description="Evaluate hover controllers on QuadCone-v0 by EVALUATION.md (seeds 1000, 1001, ...).",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    p.add_argument("--modes", nargs="+", choices=MODES, default=list(MODES))
+    p.add_argument("--controllers", nargs="+", choices=CONTROLLERS, default=list(CONTROLLERS))
+    p.add_argument("--models-dir", type=Path, default=Path("models"),
+                   help="trained policies as <models-dir>/<mode>/model.zip")
+    p.add_argument("--model", action="append", default=[], metavar="MODE=PATH",
+                   help="use this model.zip for MODE instead of <models-dir>/<mode>/model.zip")
+    p.add_argument("--episodes", type=int, default=N_EPISODES,
+                   help=f"episodes per row, reset seeds {FIRST_SEED}, {FIRST_SEED + 1}, ... (the protocol "
+                        f"reports {N_EPISODES}; fewer only for quick checks)")
+    p.add_argument("--out", type=Path, default=Path("docs/results"), help="output directory")
+    p.add_argument("--plot-episodes", type=int, default=3,
+                   help="episodes per controller drawn in the trajectory plots (0: no plots)")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.episodes < 1:
+        raise SystemExit("--episodes must be >= 1")
+    overrides = parse_model_overrides(args.model)
+    seeds = list(range(FIRST_SEED, FIRST_SEED + args.episodes))
+    trace_seeds = tuple(seeds[: args.plot_episodes])
+    command = " ".join(shlex.quote(a) for a in ["python", *sys.argv])
+    args.out.mkdir(parents=True, exist_ok=True)
+
+    rows: list[dict[str, Any]] = []
+    plots: dict[str, str] = {}
+    for mode in args.modes:
+        traces: dict[str, dict[int, Trace]] = {}
+        for controller in args.controllers:
+            start = time.time()
+            extra: dict[str, Any] = {}
+            model_str: str | None = None
+            if controller == "ppo":
+                model_path = overrides.get(mode, args.models_dir / mode / "model.zip")
+                policy: Policy = PPOPolicy(model_path)
+                model_str = display_path(model_path)
+                rec = training_record(model_path)
+                extra = {
+                    "model": model_str,
+                    "vecnormalize": display_path(policy.vecnormalize_file) if policy.vecnormalize_file
+                    else None,
+                    "training_command": rec.get("commands", rec.get("command")) if rec else None,
+                }
+            elif controller == "open_loop":
+                policy = open_loop_policy
+            else:
+                policy = zero_policy
+            episodes, traces[controller] = evaluate(mode, policy, seeds, trace_seeds)
+            row = {"mode": mode, "controller": controller, **summarize(episodes),
+                   "command": row_command(mode, controller, model_str, args.episodes), **extra,
+                   "wall_time_s": round(time.time() - start, 1),
+                   "episodes": [asdict(e) for e in episodes]}
+            rows.append(row)
+            print(f"{mode:16s} {controller:10s} success {100 * row['success_rate']:5.1f} %  "
+                  f"return {row['return_mean']:7.1f} ± {row['return_std']:6.1f}  "
+                  f"pos_rms {row['pos_rms_mean']:.3f} m  max_tilt {row['max_tilt_mean']:5.1f} deg  "
+                  f"({row['wall_time_s']:.0f} s)", flush=True)
+        if trace_seeds:
+            png = args.out / f"trajectories_{mode}.png"
+            plot_traces(mode, traces, png)
+            plots[mode] = png.name
+
+    result = {
+        "protocol": "EVALUATION.md",
+        "env_id": ENV_ID,
+        "env_kwargs": "defaults except mode",
+        "seeds": [seeds[0], seeds[-1]],
+        "episodes": args.episodes,
+        "success_distance_m": SUCCESS_DISTANCE,
+        "command": command,
+        "plots": plots,
+        "rows": rows,
+    }
+    with open(args.out / "results.json", "w") as f:
+        json.dump(result, f, indent=1)
+        f.write("\n")
+    table = markdown_table(rows)
+    with open(args.out / "results.md", "w") as f:
+        f.write(f"Generated by `{command}`: {args.episodes} episodes per row, reset seeds "
+                f"{seeds[0]}-{seeds[-1]}.\n\n")
+        f.write(table)
+    print()
+    print(table)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
