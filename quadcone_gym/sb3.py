@@ -11,12 +11,12 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices,
 
 from . import _core
 from ._validate import as_real_array
-from .envs.quadcone import action_space, make_core, observation_space, open_loop_action
+from .envs.quadcone import CoreOwner, action_space, observation_space, open_loop_action
 
 __all__ = ["QuadConeSB3VecEnv"]
 
 
-class QuadConeSB3VecEnv(VecEnv):
+class QuadConeSB3VecEnv(CoreOwner, VecEnv):
     """``num_envs`` `QuadConeEnv` copies in one Rust call, with stable-baselines3's conventions:
     same-step autoreset, ``infos[i]["terminal_observation"]`` on the step that ends an episode, and
     ``infos[i]["TimeLimit.truncated"]`` when it ended by the time limit.
@@ -31,7 +31,7 @@ class QuadConeSB3VecEnv(VecEnv):
                             ("max_episode_steps", max_episode_steps)):
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
                 raise ValueError(f"{name} = {value!r} is invalid: must be an int >= 1")
-        self._core = make_core(int(num_envs), int(num_threads), int(max_episode_steps), **kwargs)
+        self._build_core(int(num_envs), int(num_threads), int(max_episode_steps), kwargs)
         self.kwargs = dict(kwargs, max_episode_steps=max_episode_steps)
         self.render_mode = None
         super().__init__(int(num_envs), observation_space(self._core), action_space())

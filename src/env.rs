@@ -3,19 +3,21 @@
 //! environments stepped in one call. The Python `QuadConeEnv` is the N = 1 case of this code, the
 //! vector envs the N > 1 case.
 //!
-//! Every random draw (the start, the fault instant) comes from a per-environment [`StdRng`] seeded
-//! from the seed given to reset.
+//! Every random draw (the start, the fault instant) comes from a per-environment ChaCha12 generator
+//! (the engine of rand's `StdRng`) seeded from the seed given to reset; its stream position is part of
+//! an environment's snapshot, so a restored copy continues exactly.
 
 use std::f64::consts::PI;
 
 use nalgebra::{UnitQuaternion, Vector3};
-use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 
 use crate::analysis::{clip_admissible, fault_hover_cone_rate, hover_rotor_rates, HOVER_CONE_ANGLES};
 use crate::batch::Workers;
 use crate::model::{
-    attitude, is_finite, rest_state, Inputs, Model, State, CONE_ANGLE, CONE_RATE, POS, QUAT, RATES, ROTOR_RATE, VEL,
+    attitude, is_finite, rest_state, Inputs, Model, State, CONE_ANGLE, CONE_RATE, POS, QUAT, RATES, ROTOR_RATE,
+    STATE_LEN, VEL,
 };
 use crate::params::{Error, Params};
 
@@ -245,7 +247,7 @@ pub struct FinalInfo {
 #[derive(Debug, Clone)]
 pub struct Slot {
     pub state: State,
-    rng: StdRng,
+    rng: ChaCha12Rng,
     pub steps: u32,
     /// Control step at which the rotors fail (`FaultInjection`), if any.
     pub fault_step: Option<u32>,
@@ -259,7 +261,7 @@ impl Slot {
     fn new(seed: u64) -> Self {
         Slot {
             state: rest_state(),
-            rng: StdRng::seed_from_u64(seed),
+            rng: ChaCha12Rng::seed_from_u64(seed),
             steps: 0,
             fault_step: None,
             failed: false,
@@ -277,6 +279,89 @@ impl Slot {
                 final_info: FinalInfo::default(),
             },
         }
+    }
+}
+
+/// Number of u64 words in one slot's snapshot.
+pub const SNAPSHOT_WORDS: usize = 4 + 2 + STATE_LEN + 5 + OBS_LEN + 8 + 4;
+
+impl Slot {
+    /// The slot as words: generator seed and stream position, state, counters, last outputs.
+    pub fn snapshot(&self, out: &mut Vec<u64>) {
+        let seed = self.rng.get_seed();
+        for c in seed.chunks_exact(8) {
+            out.push(u64::from_le_bytes(c.try_into().expect("8 bytes")));
+        }
+        let pos = self.rng.get_word_pos();
+        out.push(pos as u64);
+        out.push((pos >> 64) as u64);
+        out.extend(self.state.iter().map(|v| v.to_bits()));
+        out.push(self.steps as u64);
+        out.push(self.fault_step.map_or(u64::MAX, |k| k as u64));
+        out.push(self.failed as u64);
+        out.push(self.done as u64);
+        out.push(self.out.reward.to_bits());
+        out.extend(self.out.obs.iter().map(|v| v.to_bits() as u64));
+        out.extend(self.out.applied.iter().map(|v| v.to_bits()));
+        out.push(self.out.terminated as u64);
+        out.push(self.out.truncated as u64);
+        out.push(self.out.diverged as u64);
+        out.push(self.out.reset as u64);
+    }
+
+    /// Restores a slot from [`Slot::snapshot`] words.
+    pub fn restore(&mut self, w: &[u64]) -> Result<(), Error> {
+        if w.len() != SNAPSHOT_WORDS {
+            return Err(Error::invalid(
+                "snapshot",
+                format!("{} words", w.len()),
+                format!("need {SNAPSHOT_WORDS}"),
+            ));
+        }
+        let mut seed = [0u8; 32];
+        for (k, c) in seed.chunks_exact_mut(8).enumerate() {
+            c.copy_from_slice(&w[k].to_le_bytes());
+        }
+        let mut rng = ChaCha12Rng::from_seed(seed);
+        rng.set_word_pos(w[4] as u128 | ((w[5] as u128) << 64));
+        let mut i = 6;
+        let mut state = [0.0; STATE_LEN];
+        for v in state.iter_mut() {
+            *v = f64::from_bits(w[i]);
+            i += 1;
+        }
+        if !is_finite(&state) {
+            return Err(Error::invalid(
+                "snapshot",
+                "a non-finite state",
+                "must hold a finite state",
+            ));
+        }
+        self.rng = rng;
+        self.state = state;
+        self.steps = w[i] as u32;
+        self.fault_step = if w[i + 1] == u64::MAX {
+            None
+        } else {
+            Some(w[i + 1] as u32)
+        };
+        self.failed = w[i + 2] != 0;
+        self.done = w[i + 3] != 0;
+        self.out.reward = f64::from_bits(w[i + 4]);
+        i += 5;
+        for v in self.out.obs.iter_mut() {
+            *v = f32::from_bits(w[i] as u32);
+            i += 1;
+        }
+        for v in self.out.applied.iter_mut() {
+            *v = f64::from_bits(w[i]);
+            i += 1;
+        }
+        self.out.terminated = w[i] != 0;
+        self.out.truncated = w[i + 1] != 0;
+        self.out.diverged = w[i + 2] != 0;
+        self.out.reset = w[i + 3] != 0;
+        Ok(())
     }
 }
 
@@ -338,9 +423,39 @@ impl EnvCore {
         self.slots.is_empty()
     }
 
+    /// Every slot as words (see [`Slot::snapshot`]).
+    pub fn snapshot(&self) -> Vec<u64> {
+        let mut out = Vec::with_capacity(self.slots.len() * SNAPSHOT_WORDS);
+        for s in &self.slots {
+            s.snapshot(&mut out);
+        }
+        out
+    }
+
+    /// Restores every slot from [`EnvCore::snapshot`] words; nothing changes on error.
+    pub fn restore(&mut self, words: &[u64]) -> Result<(), Error> {
+        if words.len() != self.slots.len() * SNAPSHOT_WORDS {
+            return Err(Error::invalid(
+                "snapshot",
+                format!("{} words", words.len()),
+                format!(
+                    "need {} for {} envs",
+                    self.slots.len() * SNAPSHOT_WORDS,
+                    self.slots.len()
+                ),
+            ));
+        }
+        let mut slots = self.slots.clone();
+        for (slot, w) in slots.iter_mut().zip(words.chunks_exact(SNAPSHOT_WORDS)) {
+            slot.restore(w)?;
+        }
+        self.slots = slots;
+        Ok(())
+    }
+
     /// Re-seeds environment `i`'s generator.
     pub fn seed(&mut self, i: usize, seed: u64) {
-        self.slots[i].rng = StdRng::seed_from_u64(seed);
+        self.slots[i].rng = ChaCha12Rng::seed_from_u64(seed);
     }
 
     /// Resets environment `i`, drawing its start (or the nominal start when `perturb` is false).

@@ -391,15 +391,17 @@ fn axpy(y: &State, a: f64, k: &State) -> State {
     out
 }
 
-/// Renormalises the attitude quaternion in place.
+/// Renormalises the attitude quaternion in place (scaled first, so huge components do not overflow).
 #[inline]
 pub fn normalize_quaternion(y: &mut State) {
-    let n =
-        (y[QUAT] * y[QUAT] + y[QUAT + 1] * y[QUAT + 1] + y[QUAT + 2] * y[QUAT + 2] + y[QUAT + 3] * y[QUAT + 3]).sqrt();
-    if n > 0.0 && n.is_finite() {
-        for i in 0..4 {
-            y[QUAT + i] /= n;
-        }
+    let m = y[QUAT..QUAT + 4].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    if !(m > 0.0 && m.is_finite()) {
+        return;
+    }
+    let q = [y[QUAT] / m, y[QUAT + 1] / m, y[QUAT + 2] / m, y[QUAT + 3] / m];
+    let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
+    for i in 0..4 {
+        y[QUAT + i] = q[i] / n;
     }
 }
 

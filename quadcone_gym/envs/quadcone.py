@@ -66,6 +66,32 @@ def make_core(num_envs: int, num_threads: int, max_steps: int, *, mode: str = "h
     )
 
 
+class CoreOwner:
+    """Owns a Rust core built by `make_core`; pickling and deep copies rebuild it from its arguments and
+    restore its snapshot (state, generator position, counters), so a copy continues exactly."""
+
+    _core: Any
+    _core_args: tuple[int, int, int, dict[str, Any]]
+
+    def _build_core(self, num_envs: int, num_threads: int, max_steps: int, kwargs: dict[str, Any]) -> None:
+        self._core_args = (num_envs, num_threads, max_steps, dict(kwargs))
+        self._core = make_core(num_envs, num_threads, max_steps, **kwargs)
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        state["_core"] = self._core.snapshot()
+        state.pop("_renderer", None)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        snapshot = state.pop("_core")
+        self.__dict__.update(state)
+        self._renderer = None
+        n, threads, max_steps, kwargs = self._core_args
+        self._core = make_core(n, threads, max_steps, **kwargs)
+        self._core.restore(snapshot)
+
+
 def observation_space(core: Any) -> spaces.Box:
     low, high = core.observation_bounds()
     return spaces.Box(low=low, high=high, dtype=np.float32)
@@ -103,7 +129,7 @@ def open_loop_action(core: Any, rotor_failed: bool) -> NDArray[np.float32]:
     return np.array([0.0] * 4 + a, dtype=np.float32)
 
 
-class QuadConeEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
+class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     r"""Hover the quad-cone-rotor at a target, with healthy rotors, after losing all four rotor motors,
     or through that loss mid-flight.
 
@@ -210,7 +236,7 @@ class QuadConeEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
                 )
         if render_mode is not None:
             check_choice("render_mode", render_mode, tuple(self.metadata["render_modes"]))
-        self._core = make_core(1, 1, 0, mode=mode, **kwargs)
+        self._build_core(1, 1, 0, dict(kwargs, mode=mode))
         self.mode = mode
         self.render_mode = render_mode
         self.render_size = (int(render_size[0]), int(render_size[1]))

@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 
 from .. import _core
 from .._validate import as_real_array
-from .quadcone import action_space, check_reset_options, make_core, observation_space
+from .quadcone import CoreOwner, action_space, check_reset_options, observation_space
 
 __all__ = ["QuadConeVectorEnv", "vector_infos"]
 
@@ -44,7 +44,7 @@ def vector_infos(core: Any, control_dt: float, with_terms: bool = True) -> dict[
     return infos
 
 
-class QuadConeVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDArray[Any]]):
+class QuadConeVectorEnv(CoreOwner, VectorEnv[NDArray[np.float32], NDArray[np.float32], NDArray[Any]]):
     """``num_envs`` copies of `QuadConeEnv` stepped together in one Rust call, the GIL released.
 
     Sub-env ``i`` reset with seed ``s + i`` (``reset(seed=s)``) follows exactly the trajectory of a
@@ -77,7 +77,7 @@ class QuadConeVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDAr
                              f"{', '.join(m.value for m in AutoresetMode)}") from exc
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode = {render_mode!r} is invalid: must be None or 'rgb_array'")
-        self._core = make_core(int(num_envs), int(num_threads), int(max_episode_steps), **kwargs)
+        self._build_core(int(num_envs), int(num_threads), int(max_episode_steps), kwargs)
         self._autoreset = _AUTORESET[mode]
         self.num_envs = int(num_envs)
         self.metadata = dict(self.metadata, autoreset_mode=mode)

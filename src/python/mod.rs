@@ -360,6 +360,29 @@ impl EnvCoreHandle {
         Ok(())
     }
 
+    /// Every environment's state, generator position and counters, as bytes (for pickling).
+    fn snapshot<'py>(&self, py: Python<'py>) -> Bound<'py, pyo3::types::PyBytes> {
+        let words = self.core.snapshot();
+        let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+        pyo3::types::PyBytes::new(py, &bytes)
+    }
+
+    /// Restores what `snapshot()` returned (from a core of the same configuration and size).
+    fn restore(&mut self, data: &[u8]) -> PyResult<()> {
+        if data.len() % 8 != 0 {
+            return Err(PyValueError::new_err(format!(
+                "snapshot must be a whole number of 8-byte words, got {} bytes",
+                data.len()
+            )));
+        }
+        let words: Vec<u64> = data
+            .chunks_exact(8)
+            .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")))
+            .collect();
+        self.core.restore(&words)?;
+        Ok(())
+    }
+
     /// Re-seeds environment `i`'s random generator.
     fn seed(&mut self, i: usize, seed: u64) -> PyResult<()> {
         self._check_index(i)?;

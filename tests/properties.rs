@@ -1,0 +1,111 @@
+//! Property-based checks (proptest) over random states, inputs and parameters: no panic, outputs finite
+//! or reported, unit quaternions, applied inputs inside eq. 37.
+
+use proptest::prelude::*;
+use quadcone_gym::analysis::{clip_admissible, is_admissible};
+use quadcone_gym::env::{Autoreset, EnvConfig, EnvCore, Mode, ACT_LEN};
+use quadcone_gym::model::{is_finite, rest_state, QUAT, STATE_LEN};
+use quadcone_gym::{Model, Params};
+
+fn any_state() -> impl Strategy<Value = [f64; STATE_LEN]> {
+    (
+        prop::array::uniform25(-1e4f64..1e4),
+        prop::array::uniform4(-1.0f64..1.0),
+    )
+        .prop_map(|(mut y, q)| {
+            let n = q.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-3);
+            for k in 0..4 {
+                y[QUAT + k] = if n > 1e-3 {
+                    q[k] / n
+                } else if k == 0 {
+                    1.0
+                } else {
+                    0.0
+                };
+            }
+            y
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    #[test]
+    fn stepping_never_panics_and_keeps_a_unit_quaternion(
+        y0 in any_state(),
+        u in prop::array::uniform8(-3000.0f64..3000.0),
+        phi in 0.0f64..0.785,
+        dt in 1e-5f64..1e-2,
+    ) {
+        let model = Model::new(Params { phi, dt, ..Params::default() }).unwrap();
+        let mut y = y0;
+        model.step(&mut y, &u, 3);
+        if is_finite(&y) {
+            let n: f64 = y[QUAT..QUAT + 4].iter().map(|v| v * v).sum::<f64>().sqrt();
+            prop_assert!((n - 1.0).abs() < 1e-12, "quaternion norm {}", n);
+        }
+        let applied = model.saturate(&u);
+        for k in 0..4 {
+            prop_assert!(applied[k].abs() <= model.params().cone_rate_max);
+            prop_assert!(applied[4 + k] >= 0.0 && applied[4 + k] <= model.params().rotor_rate_max);
+        }
+    }
+
+    #[test]
+    fn clipping_lands_inside_eq_37_and_is_a_projection(
+        c in -1e5f64..1e5, w in -1e5f64..1e5, failed: bool, reverse: bool,
+    ) {
+        let (cc, ww) = clip_admissible(c, w, failed, reverse);
+        prop_assert!(is_admissible(cc, ww, failed, reverse));
+        prop_assert_eq!(clip_admissible(cc, ww, failed, reverse), (cc, ww));
+        if is_admissible(c, w, failed, reverse) {
+            prop_assert_eq!((cc, ww), (c, w));
+        }
+    }
+
+    #[test]
+    fn env_outputs_are_finite_and_inputs_admissible(
+        mode in prop::sample::select(vec![Mode::Healthy, Mode::RotorLoss, Mode::FaultInjection]),
+        actions in prop::collection::vec(prop::array::uniform8(-10.0f32..10.0), 1..40),
+        seed: u64,
+        phi in 0.0f64..0.7,
+    ) {
+        let params = Params { phi, cone_rate_max: 0.0, rotor_rate_max: 0.0, ..Params::default() };
+        let cfg = EnvConfig::new(mode, params, 10, [0.0, 0.0, 1.0], (0.0, 0.2), 1000, 2.0, false).unwrap();
+        let mut core = EnvCore::new(cfg, 1, 1).unwrap();
+        core.seed(0, seed);
+        core.reset(0, true);
+        for a in &actions {
+            core.step(a, Autoreset::Disabled).unwrap();
+            let s = &core.slots()[0];
+            prop_assert!(s.out.obs.iter().all(|v| v.is_finite()));
+            prop_assert!(s.out.reward.is_finite());
+            prop_assert!(is_finite(&s.state));
+            for k in 0..4 {
+                prop_assert!(is_admissible(s.out.applied[k], s.out.applied[4 + k], s.failed, false));
+            }
+            if s.done {
+                break;
+            }
+        }
+        prop_assert_eq!(actions[0].len(), ACT_LEN);
+    }
+
+    #[test]
+    fn diverging_states_are_reported_not_returned(scale in 1e7f64..1e300, seed: u64) {
+        let params = Params { cone_rate_max: 0.0, rotor_rate_max: 0.0, ..Params::default() };
+        let cfg = EnvConfig::new(Mode::Healthy, params, 10, [0.0; 3], (1.0, 5.0), 0, 2.0, false).unwrap();
+        let mut core = EnvCore::new(cfg, 1, 1).unwrap();
+        core.seed(0, seed);
+        core.reset(0, true);
+        let obs_before = core.slots()[0].out.obs;
+        let mut y = rest_state();
+        y[10] = scale;
+        core.slots_mut()[0].state = y;
+        core.step(&[0.0; 8], Autoreset::Disabled).unwrap();
+        let s = &core.slots()[0];
+        prop_assert!(s.out.diverged && s.out.terminated);
+        prop_assert_eq!(s.out.obs, obs_before);
+        prop_assert!(is_finite(&s.state));
+    }
+}
