@@ -244,7 +244,7 @@ impl Model {
             let rel = arm.axis * (arm.s * y[CONE_RATE + k]);
             let w_cone = w + rel;
             let w_prop = w_cone + z * (arm.s * y[ROTOR_RATE + k]);
-            h += self.cone_inertias[k] * w_cone + self.rotor_inertia(&z) * w_prop;
+            h += self.cone_inertias[k] * w_cone + self.rotor_momentum(&z, &w_prop);
         }
         h
     }
@@ -254,18 +254,29 @@ impl Model {
         attitude(y) * self.angular_momentum_body(y)
     }
 
-    /// I_Ri expressed in F_B: axisymmetric about the rotor axis z.
+    /// Angular momentum I_Ri ω_P of a rotor with axis z, in F_B: I_Ri = rt·1 + (ra − rt)·z zᵀ
+    /// (axisymmetric about z).
     #[inline]
-    fn rotor_inertia(&self, z: &Vector3<f64>) -> Matrix3<f64> {
-        let t = self.params.rotor_inertia_transverse;
-        let a = self.params.rotor_inertia_axial;
-        Matrix3::identity() * t + z * z.transpose() * (a - t)
+    fn rotor_momentum(&self, z: &Vector3<f64>, w_prop: &Vector3<f64>) -> Vector3<f64> {
+        let rt = self.params.rotor_inertia_transverse;
+        let ra = self.params.rotor_inertia_axial;
+        w_prop * rt + z * ((ra - rt) * z.dot(w_prop))
+    }
+
+    /// The four rotor axes Z_Ri in F_B at a state's cone angles.
+    #[inline]
+    pub fn rotor_axes(&self, y: &State) -> [Vector3<f64>; 4] {
+        std::array::from_fn(|k| self.rotor_axis(k, y[CONE_ANGLE + k]))
     }
 
     /// Time derivative of the state under motor commands `u` (already saturated).
-    ///
-    /// Also returns nothing else; see [`Model::linear_acceleration`] for the world-frame acceleration.
     pub fn derivative(&self, y: &State, u: &Inputs) -> State {
+        self.derivative_with_axes(y, u, &self.rotor_axes(y))
+    }
+
+    /// [`Model::derivative`] with the rotor axes of `y` already computed.
+    #[inline]
+    fn derivative_with_axes(&self, y: &State, u: &Inputs, axes: &[Vector3<f64>; 4]) -> State {
         let p = &self.params;
         let mut dy = [0.0; STATE_LEN];
         let w = v3(y, RATES);
@@ -276,43 +287,56 @@ impl Model {
         let mut force = Vector3::zeros();
         let mut moment = Vector3::zeros();
         let mut h = self.body_inertia * w;
-        let mut inertia = self.inertia_fixed;
+        // Σ z zᵀ over the rotors (symmetric: xx, yy, zz, xy, xz, yz); I_Ri = rt·1 + (ra − rt)·z zᵀ.
+        let mut zz = [0.0f64; 6];
         let mut known = Vector3::zeros();
         for k in 0..4 {
             let arm = &self.arms[k];
-            let st = self.arm_state(y, k);
-            let z = st.rotor_axis;
+            let z = axes[k];
             let s = arm.s;
             let cone_rate = y[CONE_RATE + k];
             let rotor_rate = y[ROTOR_RATE + k];
-            // Thrust along +Z_Ri at the arm tip (eq. 21, Prop. 2, Remark 2).
-            let thrust = z * st.thrust;
+            // Spin relative to the body (eq. 26); thrust along +Z_Ri at the arm tip (eq. 21, Prop. 2).
+            let spin = cone_rate * self.cos_phi + rotor_rate;
+            let spin_sq = spin * spin.abs();
+            let thrust = z * (p.k_f * spin_sq);
             force += thrust;
             // Drag moment opposing the spin s_i Ω_i about Z_Ri (eq. 22, Prop. 3).
-            moment += arm.r.cross(&thrust) - z * (p.k_m * st.spin * st.spin.abs() * s);
+            moment += arm.r.cross(&thrust) - z * (p.k_m * spin_sq * s);
             // Angular velocities relative to the world, in F_B (eq. 8-11).
             let rel = arm.axis * (s * cone_rate);
             let w_cone = w + rel;
             let w_prop = w_cone + z * (s * rotor_rate);
-            let rotor_inertia = self.rotor_inertia(&z);
-            h += self.cone_inertias[k] * w_cone + rotor_inertia * w_prop;
-            inertia += rotor_inertia;
+            let z_w = z.dot(&w_prop);
+            h += self.cone_inertias[k] * w_cone + self.rotor_momentum(&z, &w_prop);
+            zz[0] += z.x * z.x;
+            zz[1] += z.y * z.y;
+            zz[2] += z.z * z.z;
+            zz[3] += z.x * z.y;
+            zz[4] += z.x * z.z;
+            zz[5] += z.y * z.z;
             // Cone: d/dt(I_C ω_C)|_B beyond I_C ω̇_B is the cone-motor acceleration term (eq. 13).
             known += arm.axis * (p.cone_inertia_axial * s * cone_acc[k]);
             // Rotor: d/dt(I_R ω_P)|_B beyond I_R ω̇_B (eq. 12), with ż = (s θ̇ Z_C) × z.
             let z_dot = rel.cross(&z);
             let w_prop_dot_known = arm.axis * (s * cone_acc[k]) + z * (s * rotor_acc[k]) + z_dot * (s * rotor_rate);
-            let z_w = z.dot(&w_prop);
             let zdot_w = z_dot.dot(&w_prop);
             let z_wdot = s * cone_acc[k] * z.dot(&arm.axis) + s * rotor_acc[k];
             known += w_prop_dot_known * rt + (z * (zdot_w + z_wdot) + z_dot * z_w) * (ra - rt);
         }
         // Euler equation of the assembly in F_B: one 3×3 solve for ω̇_B (eq. 12-14).
         let rhs = moment - w.cross(&h) - known;
-        let w_dot = match inertia.cholesky() {
-            Some(ch) => ch.solve(&rhs),
-            None => Vector3::repeat(f64::NAN),
-        };
+        let d = ra - rt;
+        let f = &self.inertia_fixed;
+        let m = [
+            f[(0, 0)] + 4.0 * rt + d * zz[0],
+            f[(1, 1)] + 4.0 * rt + d * zz[1],
+            f[(2, 2)] + 4.0 * rt + d * zz[2],
+            f[(0, 1)] + d * zz[3],
+            f[(0, 2)] + d * zz[4],
+            f[(1, 2)] + d * zz[5],
+        ];
+        let w_dot = solve_symmetric3(&m, &rhs);
 
         // Translation (eq. 16), Z up.
         let q = attitude(y);
@@ -363,8 +387,17 @@ impl Model {
     pub fn rk4_step(&self, y: &mut State, u: &Inputs) {
         let h = self.params.dt;
         let k1 = self.derivative(y, u);
-        let k2 = self.derivative(&axpy(y, 0.5 * h, &k1), u);
-        let k3 = self.derivative(&axpy(y, 0.5 * h, &k2), u);
+        let y2 = axpy(y, 0.5 * h, &k1);
+        let axes2 = self.rotor_axes(&y2);
+        let k2 = self.derivative_with_axes(&y2, u, &axes2);
+        let y3 = axpy(y, 0.5 * h, &k2);
+        // Stages 2 and 3 share their cone angles whenever the cone rates are constant (ideal motors).
+        let axes3 = if y3[CONE_ANGLE..CONE_ANGLE + 4] == y2[CONE_ANGLE..CONE_ANGLE + 4] {
+            axes2
+        } else {
+            self.rotor_axes(&y3)
+        };
+        let k3 = self.derivative_with_axes(&y3, u, &axes3);
         let k4 = self.derivative(&axpy(y, h, &k3), u);
         for i in 0..STATE_LEN {
             y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
@@ -380,6 +413,30 @@ impl Model {
             self.rk4_step(y, &u);
         }
     }
+}
+
+/// Solves M x = b for a symmetric 3×3 M given as (m00, m11, m22, m01, m02, m12), by its adjugate.
+/// A singular M gives NaN, which the callers report as divergence.
+#[inline]
+fn solve_symmetric3(m: &[f64; 6], b: &Vector3<f64>) -> Vector3<f64> {
+    let [a, e, i, bb, c, f] = *m;
+    // Cofactors of [[a, bb, c], [bb, e, f], [c, f, i]].
+    let c00 = e * i - f * f;
+    let c01 = c * f - bb * i;
+    let c02 = bb * f - c * e;
+    let c11 = a * i - c * c;
+    let c12 = bb * c - a * f;
+    let c22 = a * e - bb * bb;
+    let det = a * c00 + bb * c01 + c * c02;
+    if det.is_nan() || det <= 0.0 {
+        return Vector3::repeat(f64::NAN);
+    }
+    let inv = 1.0 / det;
+    Vector3::new(
+        (c00 * b.x + c01 * b.y + c02 * b.z) * inv,
+        (c01 * b.x + c11 * b.y + c12 * b.z) * inv,
+        (c02 * b.x + c12 * b.y + c22 * b.z) * inv,
+    )
 }
 
 #[inline]

@@ -244,7 +244,6 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.action_space = action_space()  # type: ignore[assignment]
         self._renderer: Any = None
         self._seeded = False
-        self._last_obs: NDArray[np.float32] | None = None
 
     @property
     def params(self) -> dict[str, Any]:
@@ -264,34 +263,19 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         elif not self._seeded:
             self._core.seed(0, int(self.np_random.integers(0, 2**63)))
         self._seeded = True
-        self._core.reset(0, perturb)
-        obs, _, _, _ = self._core.outputs()
-        self._last_obs = obs[0]
+        obs, info = self._core.reset_one(perturb)
         if self.render_mode == "human":
             self.render()
-        return obs[0], self._info(reset=True)
+        return obs, info
 
     def step(self, action: Any) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
-        a = as_real_array("action", action, (8,), dtype=np.float32)
-        obs, reward, terminated, truncated = self._core.step(a[None, :], "disabled")
-        self._last_obs = obs[0]
+        if not (type(action) is np.ndarray and action.dtype == np.float32 and action.shape == (8,)):
+            action = as_real_array("action", action, (8,), dtype=np.float32)
+        # Finiteness is checked in Rust: NaN or inf raise ValueError and change nothing.
+        obs, reward, terminated, truncated, info = self._core.step_one(action)
         if self.render_mode == "human":
             self.render()
-        return obs[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), self._info()
-
-    def _info(self, reset: bool = False) -> dict[str, Any]:
-        d = self._core.details()
-        info = {
-            "applied_rates": d["applied_rates"][0],
-            "rotor_failed": bool(d["rotor_failed"][0]),
-            "fault_time": float(d["fault_time"][0]),
-            "diverged": bool(d["diverged"][0]),
-            "distance": float(d["distance"][0]),
-            "time": int(d["elapsed_steps"][0]) * self.control_dt,
-        }
-        if not reset:
-            info["reward_terms"] = {k: float(v) for k, v in zip(_core.REWARD_TERMS, d["reward_terms"][0], strict=True)}
-        return info
+        return obs, reward, terminated, truncated, info
 
     def state(self) -> NDArray[np.float64]:
         """The raw simulator state (length 25, see `quadcone_gym.STATE_FIELDS`)."""
@@ -303,7 +287,7 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     def open_loop_action(self) -> NDArray[np.float32]:
         """The action commanding the paper's open-loop inputs for the current rotor state."""
-        return open_loop_action(self._core, bool(self._core.details()["rotor_failed"][0]))
+        return open_loop_action(self._core, self._core.rotor_failed(0))
 
     def render(self) -> NDArray[np.uint8] | None:
         if self.render_mode is None:
@@ -314,7 +298,7 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         if self._renderer is None:
             p = self._core.params()
             self._renderer = Renderer(self.target, p["mass"] * p["gravity"] / 4.0, *self.render_size)
-        frame = self._renderer.draw(self._core.geometry(0), bool(self._core.details()["rotor_failed"][0]))
+        frame = self._renderer.draw(self._core.geometry(0), self._core.rotor_failed(0))
         if self.render_mode == "human":
             self._renderer.show(self.metadata["render_fps"])
             return None

@@ -158,7 +158,7 @@ class QuadConeVectorEnv(CoreOwner, VectorEnv[NDArray[np.float32], NDArray[np.flo
         if self._renderer is None:
             p = self._core.params()
             self._renderer = Renderer(np.asarray(self._core.target), p["mass"] * p["gravity"] / 4.0)
-        return self._renderer.draw(self._core.geometry(0), bool(self._core.details()["rotor_failed"][0]))
+        return self._renderer.draw(self._core.geometry(0), self._core.rotor_failed(0))
 
     def close_extras(self, **kwargs: Any) -> None:
         self._renderer = None

@@ -5,6 +5,7 @@
 
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyIndexError, PyTypeError, PyValueError};
+use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -254,6 +255,8 @@ fn parse_autoreset(name: &str) -> PyResult<Autoreset> {
     }
 }
 
+type SingleStep<'py> = (Bound<'py, PyArray1<f32>>, f64, bool, bool, Bound<'py, PyDict>);
+
 type StepArrays<'py> = (
     Bound<'py, PyArray2<f32>>,
     Bound<'py, PyArray1<f64>>,
@@ -369,7 +372,7 @@ impl EnvCoreHandle {
 
     /// Restores what `snapshot()` returned (from a core of the same configuration and size).
     fn restore(&mut self, data: &[u8]) -> PyResult<()> {
-        if data.len() % 8 != 0 {
+        if !data.len().is_multiple_of(8) {
             return Err(PyValueError::new_err(format!(
                 "snapshot must be a whole number of 8-byte words, got {} bytes",
                 data.len()
@@ -414,6 +417,46 @@ impl EnvCoreHandle {
         let core = &mut self.core;
         py.detach(|| core.step(a, mode))?;
         Ok(self.outputs(py))
+    }
+
+    /// Steps environment 0 of a single-env core: `action` is a float32 array of length 8 (finite).
+    /// Returns (obs, reward, terminated, truncated, info) as `QuadConeEnv.step` does.
+    fn step_one<'py>(&mut self, py: Python<'py>, action: PyReadonlyArray1<'py, f32>) -> PyResult<SingleStep<'py>> {
+        let view = action.as_array();
+        if view.len() != ACT_LEN || self.core.len() != 1 {
+            return Err(PyValueError::new_err(format!(
+                "action must have shape (8,) for a single env, got {} values for {} envs",
+                view.len(),
+                self.core.len()
+            )));
+        }
+        let mut a = [0f32; ACT_LEN];
+        for (dst, v) in a.iter_mut().zip(view.iter()) {
+            *dst = *v;
+        }
+        self.core.step(&a, Autoreset::Disabled)?;
+        let slot = &self.core.slots()[0];
+        let out = &slot.out;
+        let info = self.single_info(py, true)?;
+        Ok((
+            PyArray1::from_slice(py, &out.obs),
+            out.reward,
+            out.terminated,
+            out.truncated,
+            info,
+        ))
+    }
+
+    /// Resets environment 0 of a single-env core; returns (obs, info).
+    #[pyo3(signature = (perturb=true))]
+    fn reset_one<'py>(
+        &mut self,
+        py: Python<'py>,
+        perturb: bool,
+    ) -> PyResult<(Bound<'py, PyArray1<f32>>, Bound<'py, PyDict>)> {
+        self.core.reset(0, perturb);
+        let info = self.single_info(py, false)?;
+        Ok((PyArray1::from_slice(py, &self.core.slots()[0].out.obs), info))
     }
 
     /// (obs, reward, terminated, truncated) of the last step or reset.
@@ -474,6 +517,12 @@ impl EnvCoreHandle {
             PyArray1::from_iter(py, s.iter().map(|x| x.out.final_info.steps)),
         )?;
         Ok(d)
+    }
+
+    /// Whether environment `i`'s rotor motors have failed.
+    fn rotor_failed(&self, i: usize) -> PyResult<bool> {
+        self._check_index(i)?;
+        Ok(self.core.slots()[i].failed)
     }
 
     /// State of environment `i` (length 25, see `Simulator.states`).
@@ -546,6 +595,37 @@ impl EnvCoreHandle {
         let mut arr = [0.0; ACT_LEN];
         arr.copy_from_slice(a);
         Ok(PyArray1::from_slice(py, &self.core.map_action(&arr, rotor_failed)))
+    }
+}
+
+impl EnvCoreHandle {
+    /// The info dict of environment 0: applied_rates, rotor_failed, fault_time, diverged, distance, time
+    /// and, after a step, reward_terms.
+    fn single_info<'py>(&self, py: Python<'py>, with_terms: bool) -> PyResult<Bound<'py, PyDict>> {
+        let cfg = self.core.config();
+        let slot = &self.core.slots()[0];
+        let out = &slot.out;
+        let y = &slot.state;
+        let t = cfg.target;
+        let distance = ((y[0] - t[0]).powi(2) + (y[1] - t[1]).powi(2) + (y[2] - t[2]).powi(2)).sqrt();
+        let d = PyDict::new(py);
+        d.set_item(intern!(py, "applied_rates"), PyArray1::from_slice(py, &out.applied))?;
+        d.set_item(intern!(py, "rotor_failed"), slot.failed)?;
+        d.set_item(
+            intern!(py, "fault_time"),
+            slot.fault_step.map_or(-1.0, |k| k as f64 * cfg.control_dt()),
+        )?;
+        d.set_item(intern!(py, "diverged"), out.diverged)?;
+        d.set_item(intern!(py, "distance"), distance)?;
+        d.set_item(intern!(py, "time"), slot.steps as f64 * cfg.control_dt())?;
+        if with_terms {
+            let terms = PyDict::new(py);
+            for (name, v) in env::REWARD_TERMS.iter().zip(out.terms) {
+                terms.set_item(*name, v)?;
+            }
+            d.set_item(intern!(py, "reward_terms"), terms)?;
+        }
+        Ok(d)
     }
 }
 
