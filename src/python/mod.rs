@@ -459,6 +459,30 @@ impl EnvCoreHandle {
         Ok((PyArray1::from_slice(py, &self.core.slots()[0].out.obs), info))
     }
 
+    /// Steps every environment `steps` times holding the same actions (shape (N, 8)), in one call with
+    /// the GIL released: the Rust-only cost of `steps` batched steps, without building outputs.
+    fn advance(
+        &mut self,
+        py: Python<'_>,
+        actions: PyReadonlyArray2<'_, f32>,
+        steps: usize,
+        autoreset: &str,
+    ) -> PyResult<()> {
+        let mode = parse_autoreset(autoreset)?;
+        check_shape("action", actions.shape(), &[self.core.len(), ACT_LEN])?;
+        let a = actions
+            .as_slice()
+            .map_err(|_| PyValueError::new_err("action must be C-contiguous"))?;
+        let core = &mut self.core;
+        py.detach(|| {
+            for _ in 0..steps {
+                core.step(a, mode)?;
+            }
+            Ok::<(), Error>(())
+        })?;
+        Ok(())
+    }
+
     /// (obs, reward, terminated, truncated) of the last step or reset.
     fn outputs<'py>(&self, py: Python<'py>) -> StepArrays<'py> {
         let s = self.core.slots();

@@ -1,0 +1,247 @@
+"""Speed of quadcone-gym against baselines measured in the same run (medians and ratios).
+
+    python bench/bench.py                 # everything, writes bench/results.json and bench/results.md
+    python bench/bench.py --quick         # fewer repeats
+    python bench/bench.py --skip-ppo      # without the stable-baselines3 PPO measurement
+    python bench/bench.py --memory        # 10^6 vector-env steps, resident memory before and after
+
+Every figure is the median over repeated blocks; the machines this runs on are shared and noisy, so the
+ratios (to a baseline timed in the same run) are what to compare, not the absolute times.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import quadcone_gym  # noqa: F401  (registers QuadCone-v0)
+from quadcone_gym import QuadConeVectorEnv
+
+HERE = Path(__file__).resolve().parent
+
+
+def median_time(fn: Callable[[], Any], repeats: int) -> float:
+    """Median wall time of ``fn()`` over ``repeats`` calls, after one warm-up call [s]."""
+    fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def single_env_step(env_id: str, steps: int, repeats: int, **kwargs: Any) -> float:
+    """Median cost of one ``gymnasium.make(env_id).step`` [s], resetting when an episode ends."""
+    env = gym.make(env_id, **kwargs)
+    env.reset(seed=0)
+    action = env.action_space.sample() if env_id != "CartPole-v1" else 0
+    if env_id.startswith("QuadCone"):
+        env.reset(seed=0, options={"perturb": False})
+        action = env.unwrapped.open_loop_action()  # type: ignore[attr-defined]
+
+    def block() -> None:
+        for _ in range(steps):
+            _, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                env.reset()
+
+    return median_time(block, repeats) / steps
+
+
+def rust_only_step(num_envs: int, steps: int, repeats: int, threads: int = 1) -> float:
+    """Median cost of one batched control step of the env core, stepped inside Rust [s per call]."""
+    venv = QuadConeVectorEnv(num_envs, num_threads=threads)
+    venv.reset(seed=0, options={"perturb": False})
+    actions = np.stack([venv.open_loop_actions()[0]] * num_envs)
+    return median_time(lambda: venv._core.advance(actions, steps, "next_step"), repeats) / steps
+
+
+def vector_env_step(num_envs: int, steps: int, repeats: int, threads: int = 1) -> float:
+    """Median cost of one ``QuadConeVectorEnv.step`` [s per call]."""
+    venv = gym.make_vec("QuadCone-v0", num_envs=num_envs, vectorization_mode="vector_entry_point",
+                        num_threads=threads)
+    venv.reset(seed=0, options={"perturb": False})
+    actions = np.stack([venv.unwrapped.open_loop_actions()[0]] * num_envs)  # type: ignore[attr-defined]
+
+    def block() -> None:
+        for _ in range(steps):
+            venv.step(actions)
+
+    return median_time(block, repeats) / steps
+
+
+def sync_vector_env_step(num_envs: int, steps: int, repeats: int) -> float:
+    """Median cost of one ``SyncVectorEnv.step`` over the same env [s per call]."""
+    venv = gym.make_vec("QuadCone-v0", num_envs=num_envs, vectorization_mode="sync")
+    venv.reset(seed=0)
+    actions = np.zeros((num_envs, 8), dtype=np.float32)
+
+    def block() -> None:
+        for _ in range(steps):
+            venv.step(actions)
+
+    return median_time(block, repeats) / steps
+
+
+def ppo_throughput(total_steps: int, num_envs: int) -> dict[str, float]:
+    """stable-baselines3 PPO on the native SB3 VecEnv: env steps per second and the share of the
+    training wall time spent inside the env's step."""
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    from quadcone_gym.sb3 import QuadConeSB3VecEnv
+
+    class Timed(VecEnvWrapper):
+        def __init__(self, venv: Any) -> None:
+            super().__init__(venv)
+            self.seconds = 0.0
+
+        def reset(self) -> Any:
+            return self.venv.reset()
+
+        def step_async(self, actions: np.ndarray) -> None:
+            self._actions = actions
+
+        def step_wait(self) -> Any:
+            t0 = time.perf_counter()
+            self.venv.step_async(self._actions)
+            out = self.venv.step_wait()
+            self.seconds += time.perf_counter() - t0
+            return out
+
+    torch.set_num_threads(1)
+    env = Timed(QuadConeSB3VecEnv(num_envs, mode="rotor_loss"))
+    model = PPO("MlpPolicy", env, n_steps=256, batch_size=256, n_epochs=5, device="cpu", seed=0, verbose=0)
+    t0 = time.perf_counter()
+    model.learn(total_timesteps=total_steps)
+    wall = time.perf_counter() - t0
+    return {"env_steps_per_s": total_steps / wall, "env_share": env.seconds / wall, "wall_s": wall,
+            "total_steps": total_steps, "num_envs": num_envs}
+
+
+def rss_mib() -> float:
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024
+    return float("nan")
+
+
+def memory(total_steps: int, num_envs: int) -> dict[str, float]:
+    """Resident memory of a ``num_envs`` vector env, and after ``total_steps`` env steps."""
+    before = rss_mib()
+    venv = QuadConeVectorEnv(num_envs)
+    venv.reset(seed=0)
+    created = rss_mib()
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, (num_envs, 8)).astype(np.float32)
+    calls = total_steps // num_envs
+    samples = []
+    for k in range(calls):
+        venv.step(actions)
+        if k % max(1, calls // 10) == 0:
+            samples.append(rss_mib())
+    after = rss_mib()
+    return {"num_envs": num_envs, "env_steps": calls * num_envs, "rss_before_mib": before,
+            "rss_env_mib": created - before, "rss_after_first_steps_mib": samples[0], "rss_end_mib": after,
+            "growth_mib": after - samples[0]}
+
+
+def machine() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return f"{cpu}, {os.cpu_count()} cores, Linux {platform.release()}, Python {platform.python_version()}"
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="fewer repeats")
+    ap.add_argument("--skip-ppo", action="store_true", help="skip the PPO training measurement")
+    ap.add_argument("--memory", action="store_true", help="only the 10^6-step memory check")
+    ap.add_argument("--out", type=Path, default=HERE, help="folder for results.json and results.md")
+    args = ap.parse_args(argv)
+    repeats = 3 if args.quick else 7
+
+    if args.memory:
+        result = memory(1_000_000, 4096)
+        print(json.dumps(result, indent=2))
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / "memory.json").write_text(json.dumps(result, indent=2) + "\n")
+        return
+
+    rows: list[tuple[str, str, float, str]] = []
+    res: dict[str, Any] = {"machine": machine(), "repeats": repeats}
+
+    cart = single_env_step("CartPole-v1", 2000, repeats)
+    quad = single_env_step("QuadCone-v0", 2000, repeats)
+    rust1 = rust_only_step(1, 2000, repeats)
+    res["single"] = {"cartpole_us": cart * 1e6, "quadcone_us": quad * 1e6, "rust_only_us": rust1 * 1e6}
+    rows += [
+        ("single env step", "QuadCone-v0 / CartPole-v1", quad / cart, f"{quad * 1e6:.2f} µs / {cart * 1e6:.2f} µs"),
+        ("Python overhead", "QuadCone-v0 step / Rust-only step", quad / rust1,
+         f"{quad * 1e6:.2f} µs / {rust1 * 1e6:.2f} µs"),
+    ]
+
+    res["vector"] = {}
+    for n in (64, 1024, 4096):
+        steps = max(2, 20000 // n)
+        vec = vector_env_step(n, steps, repeats)
+        rust = rust_only_step(n, steps, repeats)
+        entry = {"vector_us_per_env": vec / n * 1e6, "rust_us_per_env": rust / n * 1e6}
+        rows.append((f"vector env, N = {n}", "per env-step: vector env / Rust-only", vec / rust,
+                     f"{vec / n * 1e6:.3f} / {rust / n * 1e6:.3f} µs"))
+        if n in (64, 1024):
+            sync = sync_vector_env_step(n, max(2, 2000 // n), 3 if n == 1024 else repeats)
+            entry["sync_us_per_env"] = sync / n * 1e6
+            rows.append((f"vector env, N = {n}", "SyncVectorEnv / vector env (speed-up)", sync / vec,
+                         f"{sync / n * 1e6:.3f} / {vec / n * 1e6:.3f} µs"))
+        res["vector"][str(n)] = entry
+    t1 = rust_only_step(4096, 5, repeats, threads=1)
+    t2 = rust_only_step(4096, 5, repeats, threads=2)
+    res["threads_4096"] = {"one_thread_ms": t1 * 1e3, "two_threads_ms": t2 * 1e3}
+    rows.append(("Rust batch, N = 4096", "1 thread / 2 threads (speed-up)", t1 / t2,
+                 f"{t1 * 1e3:.2f} / {t2 * 1e3:.2f} ms"))
+
+    if not args.skip_ppo:
+        try:
+            ppo = ppo_throughput(16384 if args.quick else 32768, 16)
+        except ImportError:
+            print("stable-baselines3 not installed: PPO measurement skipped")
+        else:
+            res["ppo"] = ppo
+            rows.append(("SB3 PPO, 16 envs", "env steps per second", ppo["env_steps_per_s"],
+                         f"{ppo['total_steps']} steps in {ppo['wall_s']:.1f} s"))
+            rows.append(("SB3 PPO, 16 envs", "share of wall time stepping the env", ppo["env_share"], ""))
+
+    res["rows"] = [{"what": w, "measure": m, "value": v, "detail": d} for w, m, v, d in rows]
+    lines = [f"Machine: {res['machine']}. Medians of {repeats} blocks; `python bench/bench.py`.", "",
+             "| what | measure | value | detail |", "|---|---|---|---|"]
+    lines += [f"| {w} | {m} | {v:.3g} | {d} |" for w, m, v, d in rows]
+    table = "\n".join(lines)
+    print(table)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "results.json").write_text(json.dumps(res, indent=2) + "\n")
+    (args.out / "results.md").write_text(table + "\n")
+
+
+if __name__ == "__main__":
+    main()
