@@ -1,0 +1,48 @@
+"""The README's main job: train a fault-tolerant hover policy on a short budget, then evaluate it.
+
+    python train/quickstart.py [--timesteps 20000] [--out runs/quickstart]
+
+Trains PPO in `rotor_loss` mode (all four rotor motors dead) with `train/train.py`, then runs
+`train/evaluate.py` on it by the evaluation protocol (reset seeds 1000-1099) beside the paper's open-loop
+inputs and zero action, and prints the fault-mode hover reward and success rate. The committed policies in
+`models/` were trained the same way on the full budgets of `train/hyperparams/`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--timesteps", type=int, default=20000, help="training steps (default: 20000)")
+    ap.add_argument("--episodes", type=int, default=100, help="evaluation episodes (default: 100)")
+    ap.add_argument("--out", type=Path, default=Path("runs/quickstart"), help="output folder")
+    args = ap.parse_args(argv)
+    if args.timesteps < 1:
+        ap.error(f"--timesteps must be >= 1, got {args.timesteps}")
+    if not 1 <= args.episodes <= 100:
+        ap.error(f"--episodes must be in 1..100, got {args.episodes}")
+    model_dir = args.out / "model"
+    eval_dir = args.out / "evaluation"
+    subprocess.run([sys.executable, str(HERE / "train.py"), "--mode", "rotor_loss", "--timesteps",
+                    str(args.timesteps), "--out", str(model_dir), "--tensorboard-log", ""], check=True)
+    subprocess.run([sys.executable, str(HERE / "evaluate.py"), "--modes", "rotor_loss", "--model",
+                    f"rotor_loss={model_dir / 'model.zip'}", "--episodes", str(args.episodes), "--out",
+                    str(eval_dir), "--plot-episodes", "0"], check=True)
+    rows = json.loads((eval_dir / "results.json").read_text())["rows"]
+    print(f"\nFault-mode (rotor_loss) hover, reset seeds 1000-{999 + args.episodes}:")
+    for row in rows:
+        print(f"  {row['controller']:>10}: return {row['return_mean']:8.1f} ± {row['return_std']:6.1f}, "
+              f"success {100 * row['success_rate']:5.1f} %")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
