@@ -95,6 +95,21 @@ fn check_finite(name: &str, values: &[f64]) -> PyResult<()> {
     Ok(())
 }
 
+/// A state row (length 25) checked to be finite with a non-zero quaternion, which is normalised.
+fn checked_state(name: &str, row: &[f64]) -> PyResult<State> {
+    check_finite(name, row)?;
+    let qn: f64 = row[QUAT..QUAT + 4].iter().map(|v| v * v).sum();
+    if qn < 1e-24 {
+        return Err(PyValueError::new_err(format!(
+            "{name}: the quaternion must be non-zero"
+        )));
+    }
+    let mut y: State = [0.0; STATE_LEN];
+    y.copy_from_slice(row);
+    normalize_quaternion(&mut y);
+    Ok(y)
+}
+
 fn rows<'py, const K: usize>(
     py: Python<'py>,
     data: impl Iterator<Item = [f64; K]>,
@@ -166,19 +181,12 @@ impl Simulator {
         let s = states
             .as_slice()
             .map_err(|_| PyValueError::new_err("states must be C-contiguous"))?;
-        check_finite("states", s)?;
-        for (i, row) in s.chunks_exact(STATE_LEN).enumerate() {
-            let qn: f64 = row[QUAT..QUAT + 4].iter().map(|v| v * v).sum();
-            if qn < 1e-24 {
-                return Err(PyValueError::new_err(format!(
-                    "quaternion of vehicle {i} must be non-zero"
-                )));
-            }
-        }
-        for (dst, row) in self.batch.states_mut().iter_mut().zip(s.chunks_exact(STATE_LEN)) {
-            dst.copy_from_slice(row);
-            normalize_quaternion(dst);
-        }
+        let rows = s
+            .chunks_exact(STATE_LEN)
+            .enumerate()
+            .map(|(i, row)| checked_state(&format!("states[{i}]"), row))
+            .collect::<PyResult<Vec<State>>>()?;
+        self.batch.states_mut().copy_from_slice(&rows);
         Ok(())
     }
 
@@ -563,15 +571,7 @@ impl EnvCoreHandle {
         let s = state
             .as_slice()
             .map_err(|_| PyValueError::new_err("state must be C-contiguous"))?;
-        check_finite("state", s)?;
-        let qn: f64 = s[QUAT..QUAT + 4].iter().map(|v| v * v).sum();
-        if qn < 1e-24 {
-            return Err(PyValueError::new_err("state quaternion must be non-zero"));
-        }
-        let mut y: State = [0.0; STATE_LEN];
-        y.copy_from_slice(s);
-        normalize_quaternion(&mut y);
-        self.core.slots_mut()[i].state = y;
+        self.core.slots_mut()[i].state = checked_state("state", s)?;
         Ok(())
     }
 
