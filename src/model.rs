@@ -385,8 +385,14 @@ impl Model {
     /// One RK4 step of length `dt` under constant (saturated) commands, then quaternion renormalisation.
     #[inline]
     pub fn rk4_step(&self, y: &mut State, u: &Inputs) {
+        self.rk4_step_from(y, u, self.rotor_axes(y));
+    }
+
+    /// [`Model::rk4_step`] given the rotor axes at `y`; returns the rotor axes at the new state.
+    #[inline]
+    fn rk4_step_from(&self, y: &mut State, u: &Inputs, axes1: [Vector3<f64>; 4]) -> [Vector3<f64>; 4] {
         let h = self.params.dt;
-        let k1 = self.derivative(y, u);
+        let k1 = self.derivative_with_axes(y, u, &axes1);
         let y2 = axpy(y, 0.5 * h, &k1);
         let axes2 = self.rotor_axes(&y2);
         let k2 = self.derivative_with_axes(&y2, u, &axes2);
@@ -398,19 +404,31 @@ impl Model {
             self.rotor_axes(&y3)
         };
         let k3 = self.derivative_with_axes(&y3, u, &axes3);
-        let k4 = self.derivative(&axpy(y, h, &k3), u);
+        let y4 = axpy(y, h, &k3);
+        let axes4 = self.rotor_axes(&y4);
+        let k4 = self.derivative_with_axes(&y4, u, &axes4);
         for i in 0..STATE_LEN {
             y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
         }
         normalize_quaternion(y);
+        // With equal slopes in all four stages (constant cone rates), RK4's exact angle update is
+        // θ + h·θ̇, which is stage 4's angle: take it, so stage 4's axes serve the next step's stage 1.
+        let a = CONE_ANGLE..CONE_ANGLE + 4;
+        if k1[a.clone()] == k2[a.clone()] && k2[a.clone()] == k3[a.clone()] && k3[a.clone()] == k4[a.clone()] {
+            y[a.clone()].copy_from_slice(&y4[a]);
+            axes4
+        } else {
+            self.rotor_axes(y)
+        }
     }
 
     /// Advances `n` physics steps holding the motor commands `u` [rad/s] (saturated to the motor ranges).
     #[inline]
     pub fn step(&self, y: &mut State, u: &Inputs, n: usize) {
         let u = self.apply_commands(y, u);
+        let mut axes = self.rotor_axes(y);
         for _ in 0..n {
-            self.rk4_step(y, &u);
+            axes = self.rk4_step_from(y, &u, axes);
         }
     }
 }
