@@ -29,6 +29,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import shlex
 import sys
 import time
@@ -49,6 +50,13 @@ FIRST_SEED = 1000
 N_EPISODES = 100
 SUCCESS_DISTANCE = 0.5
 COS_TILT_INDEX = 14
+#: Project targets on seeds 1000-1099 for the PPO rows: minimum success rate, maximum mean pos_rms [m].
+TARGETS: dict[str, tuple[float, float | None]] = {
+    "healthy": (0.99, 0.05),
+    "rotor_loss": (0.90, None),
+    "fault_injection": (0.80, None),
+}
+DEFAULT_TEMPLATE = Path(__file__).resolve().parent / "results_template.md"
 
 Policy = Any  # a callable obs -> action
 
@@ -155,7 +163,7 @@ def run_episode(env: gym.Env[Any, Any], policy: Policy, seed: int,
         seed=seed, ret=ret, survived=survived,
         success=survived and bool(d.max() <= SUCCESS_DISTANCE),
         pos_rms=float(np.sqrt(np.mean(d**2))), max_tilt=float(max(tilts)), steps=steps,
-        max_distance=float(d.max()), fault_time=fault_time if math.isfinite(fault_time) else None,
+        max_distance=float(d.max()), fault_time=fault_time if math.isfinite(fault_time) and fault_time >= 0 else None,
     )
 
 
@@ -187,12 +195,13 @@ def summarize(episodes: list[Episode]) -> dict[str, float]:
 
 
 def row_command(mode: str, controller: str, model: str | None, episodes: int) -> str:
-    """The command that reproduces one row on its own."""
+    """The command that reproduces one row on its own (written to runs/eval, not over docs/results)."""
     cmd = ["python", "train/evaluate.py", "--modes", mode, "--controllers", controller]
     if controller == "ppo" and model is not None and model != f"models/{mode}/model.zip":
         cmd += ["--model", f"{mode}={model}"]
     if episodes != N_EPISODES:
         cmd += ["--episodes", str(episodes)]
+    cmd += ["--out", "runs/eval"]
     return " ".join(shlex.quote(c) for c in cmd)
 
 
@@ -226,6 +235,66 @@ def markdown_table(rows: list[dict[str, Any]]) -> str:
             f"| {r['pos_rms_mean']:.3f} | {r['max_tilt_mean']:.1f} | `{r['command']}` |"
         )
     return "\n".join(lines) + "\n"
+
+
+def targets_table(rows: list[dict[str, Any]], episodes: int) -> str:
+    """The PPO rows against the project's targets, with the open-loop success beside them."""
+    lines = ["| mode | target | PPO measured | open-loop success | met |", "|---|---|---|---|---|"]
+    for mode, (min_success, max_rms) in TARGETS.items():
+        ppo = next((r for r in rows if r["mode"] == mode and r["controller"] == "ppo"), None)
+        if ppo is None:
+            continue
+        ol = next((r for r in rows if r["mode"] == mode and r["controller"] == "open_loop"), None)
+        target = f"success ≥ {100 * min_success:.0f} %"
+        measured = f"success {100 * ppo['success_rate']:.0f} %"
+        met = ppo["success_rate"] >= min_success
+        if max_rms is not None:
+            target += f", pos_rms ≤ {max_rms:.2f} m"
+            measured += f", pos_rms {ppo['pos_rms_mean']:.3f} m"
+            met = met and ppo["pos_rms_mean"] <= max_rms
+        if episodes != N_EPISODES:
+            met = False  # the targets are defined on the full protocol only
+        ol_text = f"{100 * ol['success_rate']:.0f} %" if ol is not None else "-"
+        lines.append(f"| {mode} | {target} | {measured} | {ol_text} | {'yes' if met else '**no**'} |")
+    return "\n".join(lines) + "\n"
+
+
+def models_table(rows: list[dict[str, Any]]) -> str:
+    """Where each PPO row's model came from (its training.json)."""
+    lines = ["| mode | model | trained by | steps | wall time |", "|---|---|---|---|---|"]
+    for r in rows:
+        if r["controller"] != "ppo":
+            continue
+        rec = training_record(Path(r["model"])) or {}
+        cmds = rec.get("commands") or ([rec["command"]] if "command" in rec else [])
+        trained = "<br>".join(f"`{c}`" for c in cmds) or "unknown"
+        steps = rec.get("total_timesteps", rec.get("timesteps", "?"))
+        wall = rec.get("total_wall_time_s", rec.get("wall_time_s"))
+        wall_text = f"{wall / 60:.1f} min" if isinstance(wall, (int, float)) else "?"
+        lines.append(f"| {r['mode']} | `{r['model']}` | {trained} | {steps} | {wall_text} |")
+    return "\n".join(lines) + "\n"
+
+
+def write_report(path: Path, template: Path, result: dict[str, Any], out_dir: Path) -> None:
+    """Fills the report template's ``{{...}}`` fields from this evaluation."""
+    rel = Path(os.path.relpath(out_dir.resolve(), path.resolve().parent))
+    plots = "\n".join(f"![trajectories, {mode}]({(rel / name).as_posix()})\n"
+                      for mode, name in result["plots"].items())
+    fields = {
+        "command": result["command"],
+        "episodes": str(result["episodes"]),
+        "seeds": f"{result['seeds'][0]}-{result['seeds'][1]}",
+        "table": markdown_table(result["rows"]),
+        "targets": targets_table(result["rows"], result["episodes"]),
+        "models": models_table(result["rows"]),
+        "plots": plots,
+        "json": (rel / "results.json").as_posix(),
+    }
+    text = template.read_text()
+    for key, value in fields.items():
+        text = text.replace("{{" + key + "}}", value.rstrip("\n"))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
 
 
 def plot_traces(mode: str, traces: dict[str, dict[int, Trace]], path: Path) -> None:
@@ -290,6 +359,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"episodes per row, reset seeds {FIRST_SEED}, {FIRST_SEED + 1}, ... (the protocol "
                         f"reports {N_EPISODES}; fewer only for quick checks)")
     p.add_argument("--out", type=Path, default=Path("docs/results"), help="output directory")
+    p.add_argument("--report", type=Path, default=None,
+                   help="also write this Markdown report (e.g. docs/results.md) from --template")
+    p.add_argument("--template", type=Path, default=DEFAULT_TEMPLATE, help="template of --report")
     p.add_argument("--plot-episodes", type=int, default=3,
                    help="episodes per controller drawn in the trajectory plots (0: no plots)")
     return p
@@ -362,8 +434,11 @@ def main(argv: list[str] | None = None) -> int:
         f.write(f"Generated by `{command}`: {args.episodes} episodes per row, reset seeds "
                 f"{seeds[0]}-{seeds[-1]}.\n\n")
         f.write(table)
+    if args.report is not None:
+        write_report(args.report, args.template, result, args.out)
     print()
     print(table)
+    print(targets_table(rows, args.episodes))
     return 0
 
 

@@ -267,6 +267,15 @@ def main(argv: list[str] | None = None) -> int:
                      "stable_baselines3": __import__("stable_baselines3").__version__,
                      "numpy": np.__version__},
     }
+    # A fine-tuned model's record carries the whole chain of commands that produced it.
+    prior: dict[str, Any] = {}
+    if args.init_model is not None and (args.init_model.parent / "training.json").exists():
+        with open(args.init_model.parent / "training.json") as f:
+            prior = json.load(f)
+    record["commands"] = [*prior.get("commands", [prior["command"]] if "command" in prior else []), command]
+    record["total_timesteps"] = int(prior.get("total_timesteps", prior.get("timesteps", 0))) + total
+    record["total_wall_time_s"] = round(
+        float(prior.get("total_wall_time_s", prior.get("wall_time_s", 0.0))) + wall, 1)
     with open(out / "training.json", "w") as f:
         json.dump(record, f, indent=2)
         f.write("\n")
