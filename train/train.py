@@ -8,7 +8,9 @@ budget of the committed models under ``models/``.
 Written to ``--out``: ``model.zip`` (last policy), ``vecnormalize.pkl`` (observation/reward
 normalisation statistics, when ``normalize`` is on), ``best_model.zip`` and ``best_vecnormalize.pkl``
 (the policy with the best mean return on the periodic evaluation) and ``training.json`` (command,
-hyperparameters, wall time). TensorBoard logs, checkpoints and evaluation logs go under ``--run-dir``.
+hyperparameters, wall time; for a fine-tuned model the whole chain of commands). Checkpoints and
+evaluation logs go under ``--run-dir``, TensorBoard logs under ``--tensorboard-log``. Training and
+periodic-evaluation seeds must avoid 1000-1099, the reset seeds of the reported evaluation.
 
 Example::
 
@@ -147,13 +149,15 @@ def build_parser() -> argparse.ArgumentParser:
                    help="TensorBoard log directory ('' to disable)")
     p.add_argument("--init-model", type=Path, default=None,
                    help="fine-tune from this model.zip (its vecnormalize.pkl beside it is loaded too)")
-    p.add_argument("--eval-freq", type=int, default=50_000,
-                   help="evaluate every this many environment steps (0 to disable)")
+    p.add_argument("--eval-freq", type=int, default=None,
+                   help="evaluate every this many environment steps (0 to disable; default: a fifth of "
+                        "the budget, at most 50000)")
     p.add_argument("--eval-episodes", type=int, default=20, help="episodes per periodic evaluation")
     p.add_argument("--eval-seed", type=int, default=5000,
                    help="first reset seed of the periodic evaluation env (must avoid 1000-1099)")
-    p.add_argument("--checkpoint-freq", type=int, default=250_000,
-                   help="save a checkpoint every this many environment steps (0 to disable)")
+    p.add_argument("--checkpoint-freq", type=int, default=None,
+                   help="save a checkpoint every this many environment steps (0 to disable; default: a "
+                        "quarter of the budget, at most 250000)")
     p.add_argument("--torch-threads", type=int, default=1, help="torch.set_num_threads")
     p.add_argument("--device", default="cpu", help="torch device")
     p.add_argument("--no-progress-bar", action="store_true", help="disable the tqdm/rich progress bar")
@@ -178,6 +182,10 @@ def main(argv: list[str] | None = None) -> int:
     total = int(hp["n_timesteps"]) if args.full_budget else int(args.timesteps)
     if total < 1:
         raise SystemExit("--timesteps must be >= 1")
+    if args.eval_freq is None:
+        args.eval_freq = min(50_000, max(total // 5, n_envs))
+    if args.checkpoint_freq is None:
+        args.checkpoint_freq = min(250_000, max(total // 4, n_envs))
     check_seed_range(args.seed, n_envs, "training")
     if args.eval_freq > 0:
         check_seed_range(args.eval_seed, 1, "evaluation")
