@@ -22,7 +22,8 @@ class QuadConeSB3VecEnv(CoreOwner, VecEnv):
     ``infos[i]["TimeLimit.truncated"]`` when it ended by the time limit.
 
     ``seed(s)`` seeds sub-env i with ``s + i`` at the next ``reset()``, which then matches a single
-    `QuadConeEnv` reset with that seed. Keyword arguments are those of `QuadConeEnv`.
+    `QuadConeEnv` reset with that seed; a ``reset()`` without a new seed continues each sub-env's random
+    stream. Keyword arguments are those of `QuadConeEnv`.
     """
 
     def __init__(self, num_envs: int = 1, *, num_threads: int = 1, max_episode_steps: int = 1000,
@@ -37,16 +38,21 @@ class QuadConeSB3VecEnv(CoreOwner, VecEnv):
         super().__init__(int(num_envs), observation_space(self._core), action_space())
         self._actions: np.ndarray | None = None
         self._rng = np.random.default_rng()
+        self._seeded = False
         self._control_dt = float(self._core.control_dt)
 
     def reset(self) -> np.ndarray:
         for i in range(self.num_envs):
+            # Like gymnasium's reset(seed=None): without a seed each sub-env continues its own stream
+            # (seeded from entropy on the very first reset).
             seed = self._seeds[i]
-            if seed is None:
+            if seed is None and not self._seeded:
                 seed = int(self._rng.integers(0, 2**63))
-            self._core.seed(i, int(seed) % 2**64)
+            if seed is not None:
+                self._core.seed(i, int(seed) % 2**64)
             perturb = bool(self._options[i].get("perturb", True)) if self._options[i] else True
             self._core.reset(i, perturb)
+        self._seeded = True
         self._reset_seeds()
         self._reset_options()
         obs, _, _, _ = self._core.outputs()

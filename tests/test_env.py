@@ -310,3 +310,18 @@ def test_sb3_vec_env_conventions() -> None:
     assert all(info["TimeLimit.truncated"] for info in infos)
     np.testing.assert_array_equal(infos[1]["terminal_observation"], s_obs)
     assert not np.array_equal(obs[1], s_obs)  # already the next episode's start
+
+
+def test_sb3_vec_env_reset_without_seed_continues_the_streams() -> None:
+    pytest.importorskip("stable_baselines3")
+    from quadcone_gym.sb3 import QuadConeSB3VecEnv
+
+    venv = QuadConeSB3VecEnv(2)
+    venv.seed(5)
+    first = venv.reset()
+    second = venv.reset()
+    single = QuadConeEnv()
+    s_first, _ = single.reset(seed=5)
+    s_second, _ = single.reset()
+    np.testing.assert_array_equal(first[0], s_first)
+    np.testing.assert_array_equal(second[0], s_second)

@@ -368,10 +368,23 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    if args.episodes < 1:
-        raise SystemExit("--episodes must be >= 1")
-    overrides = parse_model_overrides(args.model)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not 1 <= args.episodes <= N_EPISODES:
+        parser.error(f"--episodes must be in 1..{N_EPISODES} (reset seeds {FIRST_SEED}-{FIRST_SEED + N_EPISODES - 1}), "
+                     f"got {args.episodes}")
+    if args.plot_episodes < 0:
+        parser.error(f"--plot-episodes must be >= 0, got {args.plot_episodes}")
+    try:
+        overrides = parse_model_overrides(args.model)
+    except SystemExit as exc:
+        parser.error(str(exc))
+    if "ppo" in args.controllers:
+        for mode in args.modes:
+            path = overrides.get(mode, args.models_dir / mode / "model.zip")
+            if not path.is_file():
+                which = "--model" if mode in overrides else "--models-dir"
+                parser.error(f"{which}: no trained policy for {mode} at {path}")
     seeds = list(range(FIRST_SEED, FIRST_SEED + args.episodes))
     trace_seeds = tuple(seeds[: args.plot_episodes])
     command = " ".join(shlex.quote(a) for a in ["python", *sys.argv])

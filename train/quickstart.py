@@ -1,6 +1,6 @@
 """The README's main job: train a fault-tolerant hover policy on a short budget, then evaluate it.
 
-    python train/quickstart.py [--timesteps 20000] [--out runs/quickstart]
+    python train/quickstart.py [--timesteps 300000] [--out runs/quickstart]
 
 Trains PPO in `rotor_loss` mode (all four rotor motors dead) with `train/train.py`, then runs
 `train/evaluate.py` on it by the evaluation protocol (reset seeds 1000-1099) beside the paper's open-loop
@@ -21,7 +21,7 @@ HERE = Path(__file__).resolve().parent
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--timesteps", type=int, default=20000, help="training steps (default: 20000)")
+    ap.add_argument("--timesteps", type=int, default=300_000, help="training steps (default: 300000)")
     ap.add_argument("--episodes", type=int, default=100, help="evaluation episodes (default: 100)")
     ap.add_argument("--out", type=Path, default=Path("runs/quickstart"), help="output folder")
     args = ap.parse_args(argv)

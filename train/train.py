@@ -173,7 +173,20 @@ def default_run_dir(out: Path) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    for name in ("timesteps", "n_envs", "torch_threads", "eval_episodes"):
+        value = getattr(args, name)
+        if value is not None and value < 1:
+            parser.error(f"--{name.replace('_', '-')} must be >= 1, got {value}")
+    for name in ("eval_freq", "checkpoint_freq"):
+        value = getattr(args, name)
+        if value is not None and value < 0:
+            parser.error(f"--{name.replace('_', '-')} must be >= 0 (0 disables it), got {value}")
+    if args.init_model is not None and not args.init_model.is_file():
+        parser.error(f"--init-model: no such model file {args.init_model}")
+    if args.hyperparams is not None and not args.hyperparams.is_file():
+        parser.error(f"--hyperparams: no such file {args.hyperparams}")
     torch.set_num_threads(args.torch_threads)
 
     hp_path = args.hyperparams or HERE / "hyperparams" / f"{args.mode}.yml"
@@ -186,9 +199,15 @@ def main(argv: list[str] | None = None) -> int:
         args.eval_freq = min(50_000, max(total // 5, n_envs))
     if args.checkpoint_freq is None:
         args.checkpoint_freq = min(250_000, max(total // 4, n_envs))
-    check_seed_range(args.seed, n_envs, "training")
-    if args.eval_freq > 0:
-        check_seed_range(args.eval_seed, 1, "evaluation")
+    for flag, first, count, what in (("--seed", args.seed, n_envs, "training"),
+                                     ("--eval-seed", args.eval_seed, 1, "evaluation")):
+        if first < 0:
+            parser.error(f"{flag} must be >= 0, got {first}")
+        if what == "training" or args.eval_freq > 0:
+            try:
+                check_seed_range(first, count, what)
+            except ValueError as exc:
+                parser.error(f"{flag}: {exc}")
     normalize = bool(hp.get("normalize", False))
     norm_kwargs = dict(hp.get("normalize_kwargs") or {})
     ppo_kwargs = {k: v for k, v in hp.items() if k not in NON_PPO_KEYS}
