@@ -30,20 +30,23 @@ from quadcone_gym import QuadConeVectorEnv
 HERE = Path(__file__).resolve().parent
 
 
-def median_time(fn: Callable[[], Any], repeats: int) -> float:
-    """Median wall time of ``fn()`` over ``repeats`` calls, after one warm-up call [s]."""
-    fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
+def paired(blocks: dict[str, tuple[Callable[[], Any], int]], repeats: int) -> dict[str, float]:
+    """Median cost per unit of each named block ``(fn, units)``, the blocks run in turn ``repeats``
+    times (interleaved, so that a change in the machine's load hits every measurement alike) [s]."""
+    for fn, _ in blocks.values():
         fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+    times: dict[str, list[float]] = {name: [] for name in blocks}
+    for _ in range(repeats):
+        for name, (fn, units) in blocks.items():
+            t0 = time.perf_counter()
+            fn()
+            times[name].append((time.perf_counter() - t0) / units)
+    return {name: statistics.median(t) for name, t in times.items()}
 
 
-def single_env_step(env_id: str, steps: int, repeats: int, **kwargs: Any) -> float:
-    """Median cost of one ``gymnasium.make(env_id).step`` [s], resetting when an episode ends."""
-    env = gym.make(env_id, **kwargs)
+def single_env_block(env_id: str, steps: int) -> tuple[Callable[[], None], int]:
+    """A block of ``steps`` calls of ``gymnasium.make(env_id).step``, resetting when an episode ends."""
+    env = gym.make(env_id)
     env.reset(seed=0)
     action = env.action_space.sample() if env_id != "CartPole-v1" else 0
     if env_id.startswith("QuadCone"):
@@ -56,19 +59,19 @@ def single_env_step(env_id: str, steps: int, repeats: int, **kwargs: Any) -> flo
             if terminated or truncated:
                 env.reset()
 
-    return median_time(block, repeats) / steps
+    return block, steps
 
 
-def rust_only_step(num_envs: int, steps: int, repeats: int, threads: int = 1) -> float:
-    """Median cost of one batched control step of the env core, stepped inside Rust [s per call]."""
+def rust_only_block(num_envs: int, steps: int, threads: int = 1) -> tuple[Callable[[], None], int]:
+    """``steps`` batched control steps of the env core, stepped inside Rust (one call)."""
     venv = QuadConeVectorEnv(num_envs, num_threads=threads)
     venv.reset(seed=0, options={"perturb": False})
     actions = np.stack([venv.open_loop_actions()[0]] * num_envs)
-    return median_time(lambda: venv._core.advance(actions, steps, "next_step"), repeats) / steps
+    return (lambda: venv._core.advance(actions, steps, "next_step")), steps
 
 
-def vector_env_step(num_envs: int, steps: int, repeats: int, threads: int = 1) -> float:
-    """Median cost of one ``QuadConeVectorEnv.step`` [s per call]."""
+def vector_env_block(num_envs: int, steps: int, threads: int = 1) -> tuple[Callable[[], None], int]:
+    """``steps`` calls of ``QuadConeVectorEnv.step``."""
     venv = gym.make_vec("QuadCone-v0", num_envs=num_envs, vectorization_mode="vector_entry_point",
                         num_threads=threads)
     venv.reset(seed=0, options={"perturb": False})
@@ -78,11 +81,11 @@ def vector_env_step(num_envs: int, steps: int, repeats: int, threads: int = 1) -
         for _ in range(steps):
             venv.step(actions)
 
-    return median_time(block, repeats) / steps
+    return block, steps
 
 
-def sync_vector_env_step(num_envs: int, steps: int, repeats: int) -> float:
-    """Median cost of one ``SyncVectorEnv.step`` over the same env [s per call]."""
+def sync_vector_env_block(num_envs: int, steps: int) -> tuple[Callable[[], None], int]:
+    """``steps`` calls of ``SyncVectorEnv.step`` over the same env."""
     venv = gym.make_vec("QuadCone-v0", num_envs=num_envs, vectorization_mode="sync")
     venv.reset(seed=0)
     actions = np.zeros((num_envs, 8), dtype=np.float32)
@@ -91,7 +94,7 @@ def sync_vector_env_step(num_envs: int, steps: int, repeats: int) -> float:
         for _ in range(steps):
             venv.step(actions)
 
-    return median_time(block, repeats) / steps
+    return block, steps
 
 
 def ppo_throughput(total_steps: int, num_envs: int) -> dict[str, float]:
@@ -121,9 +124,16 @@ def ppo_throughput(total_steps: int, num_envs: int) -> dict[str, float]:
             self.seconds += time.perf_counter() - t0
             return out
 
+    import yaml
+    from torch import nn  # noqa: F401  (named in the policy_kwargs string)
+
+    hp = dict(yaml.safe_load((HERE.parent / "train" / "hyperparams" / "rotor_loss.yml").read_text())["QuadCone-v0"])
+    for key in ("n_envs", "n_timesteps", "policy", "normalize", "normalize_kwargs"):
+        hp.pop(key, None)
+    hp["policy_kwargs"] = eval(hp["policy_kwargs"])  # rl-zoo3 convention: a Python expression
     torch.set_num_threads(1)
     env = Timed(QuadConeSB3VecEnv(num_envs, mode="rotor_loss"))
-    model = PPO("MlpPolicy", env, n_steps=256, batch_size=256, n_epochs=5, device="cpu", seed=0, verbose=0)
+    model = PPO("MlpPolicy", env, device="cpu", seed=0, verbose=0, **hp)
     t0 = time.perf_counter()
     model.learn(total_timesteps=total_steps)
     wall = time.perf_counter() - t0
@@ -191,9 +201,10 @@ def main(argv: list[str] | None = None) -> None:
     rows: list[tuple[str, str, float, str]] = []
     res: dict[str, Any] = {"machine": machine(), "repeats": repeats}
 
-    cart = single_env_step("CartPole-v1", 2000, repeats)
-    quad = single_env_step("QuadCone-v0", 2000, repeats)
-    rust1 = rust_only_step(1, 2000, repeats)
+    single = paired({"cartpole": single_env_block("CartPole-v1", 2000),
+                     "quadcone": single_env_block("QuadCone-v0", 2000),
+                     "rust": rust_only_block(1, 2000)}, repeats)
+    cart, quad, rust1 = single["cartpole"], single["quadcone"], single["rust"]
     res["single"] = {"cartpole_us": cart * 1e6, "quadcone_us": quad * 1e6, "rust_only_us": rust1 * 1e6}
     rows += [
         ("single env step", "QuadCone-v0 / CartPole-v1", quad / cart, f"{quad * 1e6:.2f} µs / {cart * 1e6:.2f} µs"),
@@ -203,34 +214,38 @@ def main(argv: list[str] | None = None) -> None:
 
     res["vector"] = {}
     for n in (64, 1024, 4096):
-        steps = max(2, 20000 // n)
-        vec = vector_env_step(n, steps, repeats)
-        rust = rust_only_step(n, steps, repeats)
+        steps = max(4, 40000 // n)
+        blocks = {"vector": vector_env_block(n, steps), "rust": rust_only_block(n, steps)}
+        if n in (64, 1024):
+            blocks["sync"] = sync_vector_env_block(n, max(2, 4000 // n))
+        t = paired(blocks, repeats)
+        vec, rust = t["vector"], t["rust"]
         entry = {"vector_us_per_env": vec / n * 1e6, "rust_us_per_env": rust / n * 1e6}
         rows.append((f"vector env, N = {n}", "per env-step: vector env / Rust-only", vec / rust,
                      f"{vec / n * 1e6:.3f} / {rust / n * 1e6:.3f} µs"))
-        if n in (64, 1024):
-            sync = sync_vector_env_step(n, max(2, 2000 // n), 3 if n == 1024 else repeats)
+        if "sync" in t:
+            sync = t["sync"]
             entry["sync_us_per_env"] = sync / n * 1e6
             rows.append((f"vector env, N = {n}", "SyncVectorEnv / vector env (speed-up)", sync / vec,
                          f"{sync / n * 1e6:.3f} / {vec / n * 1e6:.3f} µs"))
         res["vector"][str(n)] = entry
-    t1 = rust_only_step(4096, 5, repeats, threads=1)
-    t2 = rust_only_step(4096, 5, repeats, threads=2)
+    t = paired({"one": rust_only_block(4096, 10, threads=1), "two": rust_only_block(4096, 10, threads=2)}, repeats)
+    t1, t2 = t["one"], t["two"]
     res["threads_4096"] = {"one_thread_ms": t1 * 1e3, "two_threads_ms": t2 * 1e3}
     rows.append(("Rust batch, N = 4096", "1 thread / 2 threads (speed-up)", t1 / t2,
                  f"{t1 * 1e3:.2f} / {t2 * 1e3:.2f} ms"))
 
     if not args.skip_ppo:
         try:
-            ppo = ppo_throughput(16384 if args.quick else 32768, 16)
+            ppo = ppo_throughput(16384 if args.quick else 65536, 16)
         except ImportError:
             print("stable-baselines3 not installed: PPO measurement skipped")
         else:
             res["ppo"] = ppo
-            rows.append(("SB3 PPO, 16 envs", "env steps per second", ppo["env_steps_per_s"],
+            rows.append(("SB3 PPO, 16 envs (rotor_loss.yml)", "env steps per second", ppo["env_steps_per_s"],
                          f"{ppo['total_steps']} steps in {ppo['wall_s']:.1f} s"))
-            rows.append(("SB3 PPO, 16 envs", "share of wall time stepping the env", ppo["env_share"], ""))
+            rows.append(("SB3 PPO, 16 envs (rotor_loss.yml)", "share of wall time stepping the env",
+                         ppo["env_share"], ""))
 
     res["rows"] = [{"what": w, "measure": m, "value": v, "detail": d} for w, m, v, d in rows]
     lines = [f"Machine: {res['machine']}. Medians of {repeats} blocks; `python bench/bench.py`.", "",
