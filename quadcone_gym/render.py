@@ -8,6 +8,7 @@ per rotor is 0.1 m), and the ground shadow.
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import numpy as np
@@ -101,7 +102,10 @@ class Renderer:
         """Shows the last drawn frame in a window (the ``human`` render mode)."""
         pg = self.pg
         if self.window is None:
-            pg.init()
+            if not any(os.environ.get(k) for k in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER")):
+                # No screen: SDL's dummy driver. (Its "offscreen" fallback loads EGL libraries that clash
+                # with other native extensions loaded later in the process, such as torch's triton.)
+                os.environ["SDL_VIDEODRIVER"] = "dummy"
             pg.display.init()
             self.window = pg.display.set_mode((self.width, self.height))
             pg.display.set_caption("quadcone-gym")

@@ -325,3 +325,20 @@ def test_sb3_vec_env_reset_without_seed_continues_the_streams() -> None:
     s_second, _ = single.reset()
     np.testing.assert_array_equal(first[0], s_first)
     np.testing.assert_array_equal(second[0], s_second)
+
+
+def test_human_rendering_without_a_screen_leaves_the_process_usable(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    pytest.importorskip("pygame")
+    pytest.importorskip("torch")
+    import os
+    import subprocess
+    import sys
+
+    code = ("import gymnasium as gym, quadcone_gym\n"
+            "env = gym.make('QuadCone-v0', render_mode='human'); env.reset(seed=0)\n"
+            "env.step(env.action_space.sample()); env.close()\n"
+            "import torch, torch._dynamo\nprint('ok')\n")
+    environ = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER")}
+    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=environ, capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0 and out.stdout.strip().endswith("ok"), out.stderr[-2000:]

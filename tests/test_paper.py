@@ -167,8 +167,9 @@ def test_command_writes_every_promised_file(tmp_path: Path) -> None:
     pytest.importorskip("matplotlib")
     out = tmp_path / "figures"
     start = time.perf_counter()
+    # Run outside the source tree, so the installed package (with its compiled core) is the one found.
     proc = subprocess.run([sys.executable, "-m", "quadcone_gym.paper", "--out", str(out)],
-                          capture_output=True, text=True, timeout=600, check=False)
+                          capture_output=True, text=True, timeout=600, check=False, cwd=tmp_path)
     print(f"python -m quadcone_gym.paper --out DIR took {time.perf_counter() - start:.1f} s")
     assert proc.returncode == 0, proc.stdout + proc.stderr
     expected = {*paper.FIGURE_FILES.values(), "results.csv", "results.md"}
