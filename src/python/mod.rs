@@ -361,16 +361,6 @@ impl EnvCoreHandle {
         (PyArray1::from_slice(py, &lo), PyArray1::from_slice(py, &hi))
     }
 
-    fn _check_index(&self, i: usize) -> PyResult<()> {
-        if i >= self.core.len() {
-            return Err(PyIndexError::new_err(format!(
-                "env index {i} out of range 0..{}",
-                self.core.len()
-            )));
-        }
-        Ok(())
-    }
-
     /// Every environment's state, generator position and counters, as bytes (for pickling).
     fn snapshot<'py>(&self, py: Python<'py>) -> Bound<'py, pyo3::types::PyBytes> {
         let words = self.core.snapshot();
@@ -396,7 +386,7 @@ impl EnvCoreHandle {
 
     /// Re-seeds environment `i`'s random generator.
     fn seed(&mut self, i: usize, seed: u64) -> PyResult<()> {
-        self._check_index(i)?;
+        self.check_index(i)?;
         self.core.seed(i, seed);
         Ok(())
     }
@@ -404,7 +394,7 @@ impl EnvCoreHandle {
     /// Resets environment `i` (`perturb=False`: the nominal start, without random perturbation).
     #[pyo3(signature = (i, perturb=true))]
     fn reset(&mut self, i: usize, perturb: bool) -> PyResult<()> {
-        self._check_index(i)?;
+        self.check_index(i)?;
         self.core.reset(i, perturb);
         Ok(())
     }
@@ -553,20 +543,20 @@ impl EnvCoreHandle {
 
     /// Whether environment `i`'s rotor motors have failed.
     fn rotor_failed(&self, i: usize) -> PyResult<bool> {
-        self._check_index(i)?;
+        self.check_index(i)?;
         Ok(self.core.slots()[i].failed)
     }
 
     /// State of environment `i` (length 25, see `Simulator.states`).
     fn state<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        self._check_index(i)?;
+        self.check_index(i)?;
         Ok(PyArray1::from_slice(py, &self.core.slots()[i].state))
     }
 
     /// Replaces the state of environment `i` (length 25; the quaternion is normalised). Finite values
     /// only; enormous ones are allowed and make the next step diverge.
     fn set_state(&mut self, i: usize, state: PyReadonlyArray1<'_, f64>) -> PyResult<()> {
-        self._check_index(i)?;
+        self.check_index(i)?;
         check_shape("state", state.shape(), &[STATE_LEN])?;
         let s = state
             .as_slice()
@@ -578,7 +568,7 @@ impl EnvCoreHandle {
     /// World-frame geometry of environment `i` for drawing: a dict with `position` (3), `rotation`
     /// (3, 3, body to world), `arm_tips`, `cone_axes`, `rotor_axes` (4, 3) and `thrusts` (4, N).
     fn geometry<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyDict>> {
-        self._check_index(i)?;
+        self.check_index(i)?;
         let m = self.core.model();
         let y = &self.core.slots()[i].state;
         let q = model::attitude(y);
@@ -623,6 +613,16 @@ impl EnvCoreHandle {
 }
 
 impl EnvCoreHandle {
+    fn check_index(&self, i: usize) -> PyResult<()> {
+        if i >= self.core.len() {
+            return Err(PyIndexError::new_err(format!(
+                "env index {i} out of range 0..{}",
+                self.core.len()
+            )));
+        }
+        Ok(())
+    }
+
     /// The info dict of environment 0: applied_rates, rotor_failed, fault_time, diverged, distance, time
     /// and, after a step, reward_terms.
     fn single_info<'py>(&self, py: Python<'py>, with_terms: bool) -> PyResult<Bound<'py, PyDict>> {
