@@ -25,7 +25,7 @@ pub fn hover_inputs(p: &Params) -> [f64; 8] {
 /// With A(t) = ∫₀ᵗ f, f(t) = k_f (θ̇ cos φ)² (cos²φ + sin²φ cos θ̇t) − mg/4, eq. 33 reads
 /// (k_f θ̇² cos⁴φ − mg/4)·T²/2 = 0 over a period T = 2π/θ̇, so θ̇_c = √(mg/4k_f) / cos²φ.
 pub fn fault_hover_cone_rate(p: &Params) -> f64 {
-    (p.mass * p.gravity / (4.0 * p.k_f)).sqrt() / p.phi.cos().powi(2)
+    hover_rotor_rates(p).0 / p.phi.cos().powi(2)
 }
 
 /// Amplitude of the fault-hover vertical acceleration oscillation, g·tan²φ [m/s²].

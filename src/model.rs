@@ -192,15 +192,22 @@ impl Model {
         self.arms[k].r
     }
 
+    /// Propeller spin relative to the body, Ω = θ̇ cos φ + ϖ (eq. 26), and its signed square Ω|Ω|,
+    /// which scales the thrust k_f Ω|Ω| (eq. 21) and the drag moment k_m Ω|Ω| (eq. 22).
+    #[inline]
+    fn spin(&self, cone_rate: f64, rotor_rate: f64) -> (f64, f64) {
+        let spin = cone_rate * self.cos_phi + rotor_rate;
+        (spin, spin * spin.abs())
+    }
+
     /// Rotor axis, spin and thrust of arm index k at a state.
     #[inline]
     pub fn arm_state(&self, y: &State, k: usize) -> ArmState {
-        let rotor_axis = self.rotor_axis(k, y[CONE_ANGLE + k]);
-        let spin = y[CONE_RATE + k] * self.cos_phi + y[ROTOR_RATE + k];
+        let (spin, spin_sq) = self.spin(y[CONE_RATE + k], y[ROTOR_RATE + k]);
         ArmState {
-            rotor_axis,
+            rotor_axis: self.rotor_axis(k, y[CONE_ANGLE + k]),
             spin,
-            thrust: self.params.k_f * spin * spin.abs(),
+            thrust: self.params.k_f * spin_sq,
         }
     }
 
@@ -297,8 +304,7 @@ impl Model {
             let cone_rate = y[CONE_RATE + k];
             let rotor_rate = y[ROTOR_RATE + k];
             // Spin relative to the body (eq. 26); thrust along +Z_Ri at the arm tip (eq. 21, Prop. 2).
-            let spin = cone_rate * self.cos_phi + rotor_rate;
-            let spin_sq = spin * spin.abs();
+            let (_, spin_sq) = self.spin(cone_rate, rotor_rate);
             let thrust = z * (p.k_f * spin_sq);
             force += thrust;
             // Drag moment opposing the spin s_i Ω_i about Z_Ri (eq. 22, Prop. 3).
