@@ -629,19 +629,24 @@ pub fn observe(cfg: &EnvConfig, y: &State, applied: &Inputs, failed: bool) -> [f
     out
 }
 
-/// Reward terms of a state: alive bonus and the weighted penalties (their sum is the reward).
-pub fn reward_terms(cfg: &EnvConfig, y: &State) -> [f64; N_TERMS] {
-    let e = Vector3::new(
+/// Distance from a state's position to the target [m] (reward, termination and `info["distance"]`).
+pub fn distance(cfg: &EnvConfig, y: &State) -> f64 {
+    Vector3::new(
         y[POS] - cfg.target[0],
         y[POS + 1] - cfg.target[1],
         y[POS + 2] - cfg.target[2],
-    );
+    )
+    .norm()
+}
+
+/// Reward terms of a state: alive bonus and the weighted penalties (their sum is the reward).
+pub fn reward_terms(cfg: &EnvConfig, y: &State) -> [f64; N_TERMS] {
     let v = Vector3::new(y[VEL], y[VEL + 1], y[VEL + 2]);
     let w = Vector3::new(y[RATES], y[RATES + 1], y[RATES + 2]);
     let cos_tilt = attitude(y).to_rotation_matrix()[(2, 2)];
     [
         ALIVE_BONUS,
-        -W_POSITION * e.norm(),
+        -W_POSITION * distance(cfg, y),
         -W_VELOCITY * v.norm(),
         -W_BODY_RATE * w.norm(),
         -W_TILT * (1.0 - cos_tilt),
@@ -687,12 +692,7 @@ fn step_slot(cfg: &EnvConfig, model: &Model, slot: &mut Slot, action: &[f32; ACT
         out.diverged = false;
         out.terms = reward_terms(cfg, &slot.state);
         out.reward = out.terms.iter().sum();
-        let e = Vector3::new(
-            slot.state[POS] - cfg.target[0],
-            slot.state[POS + 1] - cfg.target[1],
-            slot.state[POS + 2] - cfg.target[2],
-        );
-        out.terminated = e.norm() > cfg.terminate_distance;
+        out.terminated = distance(cfg, &slot.state) > cfg.terminate_distance;
         out.truncated = !out.terminated && cfg.max_steps > 0 && slot.steps >= cfg.max_steps;
         out.obs = observe(cfg, &slot.state, &u, slot.failed);
     }

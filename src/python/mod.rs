@@ -512,9 +512,11 @@ impl EnvCoreHandle {
             "fault_time",
             PyArray1::from_iter(py, s.iter().map(|x| x.fault_step.map_or(-1.0, |k| k as f64 * dtc))),
         )?;
-        let t = self.core.config().target;
-        let dist = |y: &State| ((y[0] - t[0]).powi(2) + (y[1] - t[1]).powi(2) + (y[2] - t[2]).powi(2)).sqrt();
-        d.set_item("distance", PyArray1::from_iter(py, s.iter().map(|x| dist(&x.state))))?;
+        let cfg = self.core.config();
+        d.set_item(
+            "distance",
+            PyArray1::from_iter(py, s.iter().map(|x| env::distance(cfg, &x.state))),
+        )?;
         d.set_item("elapsed_steps", PyArray1::from_iter(py, s.iter().map(|x| x.steps)))?;
         d.set_item("reset", PyArray1::from_iter(py, s.iter().map(|x| x.out.reset)))?;
         let mut fo = Vec::with_capacity(n * OBS_LEN);
@@ -629,9 +631,7 @@ impl EnvCoreHandle {
         let cfg = self.core.config();
         let slot = &self.core.slots()[0];
         let out = &slot.out;
-        let y = &slot.state;
-        let t = cfg.target;
-        let distance = ((y[0] - t[0]).powi(2) + (y[1] - t[1]).powi(2) + (y[2] - t[2]).powi(2)).sqrt();
+        let distance = env::distance(cfg, &slot.state);
         let d = PyDict::new(py);
         d.set_item(intern!(py, "applied_rates"), PyArray1::from_slice(py, &out.applied))?;
         d.set_item(intern!(py, "rotor_failed"), slot.failed)?;
