@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["as_real_array", "check_choice", "check_real"]
+__all__ = ["as_real_array", "check_choice", "check_count", "check_real"]
 
 
 def as_real_array(
@@ -50,3 +50,10 @@ def check_choice(name: str, value: Any, allowed: tuple[str, ...]) -> str:
     if not isinstance(value, str) or value not in allowed:
         raise ValueError(f"{name} = {value!r} is invalid: must be one of {', '.join(map(repr, allowed))}")
     return value
+
+
+def check_count(name: str, value: Any) -> int:
+    """``value`` as an int >= 1 (a count of envs, threads or steps); anything else is a ValueError."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"{name} = {value!r} is invalid: must be an int >= 1")
+    return int(value)

@@ -10,8 +10,8 @@ import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
 from . import _core
-from ._validate import as_real_array
-from .envs.quadcone import CoreOwner, action_space, observation_space, open_loop_action
+from ._validate import as_real_array, check_count
+from .envs.quadcone import CoreOwner, action_space, observation_space, open_loop_actions
 
 __all__ = ["QuadConeSB3VecEnv"]
 
@@ -28,14 +28,13 @@ class QuadConeSB3VecEnv(CoreOwner, VecEnv):
 
     def __init__(self, num_envs: int = 1, *, num_threads: int = 1, max_episode_steps: int = 1000,
                  **kwargs: Any) -> None:
-        for name, value in (("num_envs", num_envs), ("num_threads", num_threads),
-                            ("max_episode_steps", max_episode_steps)):
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-                raise ValueError(f"{name} = {value!r} is invalid: must be an int >= 1")
-        self._build_core(int(num_envs), int(num_threads), int(max_episode_steps), kwargs)
+        num_envs = check_count("num_envs", num_envs)
+        num_threads = check_count("num_threads", num_threads)
+        max_episode_steps = check_count("max_episode_steps", max_episode_steps)
+        self._build_core(num_envs, num_threads, max_episode_steps, kwargs)
         self.kwargs = dict(kwargs, max_episode_steps=max_episode_steps)
         self.render_mode = None
-        super().__init__(int(num_envs), observation_space(self._core), action_space())
+        super().__init__(num_envs, observation_space(self._core), action_space())
         self._actions: np.ndarray | None = None
         self._rng = np.random.default_rng()
         self._seeded = False
@@ -78,8 +77,8 @@ class QuadConeSB3VecEnv(CoreOwner, VecEnv):
         return obs, reward.astype(np.float32), done, infos
 
     def open_loop_actions(self) -> np.ndarray:
-        failed = self._core.details()["rotor_failed"]
-        return np.stack([open_loop_action(self._core, bool(f)) for f in failed])
+        """Per sub-env, the action commanding the paper's open-loop inputs for its rotor state."""
+        return open_loop_actions(self._core)
 
     def close(self) -> None:
         pass

@@ -129,6 +129,11 @@ def open_loop_action(core: Any, rotor_failed: bool) -> NDArray[np.float32]:
     return np.array([0.0] * 4 + a, dtype=np.float32)
 
 
+def open_loop_actions(core: Any) -> NDArray[np.float32]:
+    """Per environment of a core, `open_loop_action` for its current rotor state, shape (N, 8)."""
+    return np.stack([open_loop_action(core, core.rotor_failed(i)) for i in range(core.num_envs)])
+
+
 class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     r"""Hover the quad-cone-rotor at a target, with healthy rotors, after losing all four rotor motors,
     or through that loss mid-flight.

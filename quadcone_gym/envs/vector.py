@@ -10,8 +10,8 @@ from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
 from .. import _core
-from .._validate import as_real_array
-from .quadcone import CoreOwner, action_space, check_reset_options, observation_space
+from .._validate import as_real_array, check_count
+from .quadcone import CoreOwner, action_space, check_reset_options, observation_space, open_loop_actions
 
 __all__ = ["QuadConeVectorEnv", "vector_infos"]
 
@@ -22,10 +22,10 @@ _AUTORESET = {
 }
 
 
-def vector_infos(core: Any, control_dt: float, with_terms: bool = True) -> dict[str, Any]:
-    """The per-env details of the last step as Gymnasium vector infos (arrays with ``_key`` masks)."""
-    d = core.details()
-    n = core.num_envs
+def vector_infos(d: dict[str, Any], control_dt: float, with_terms: bool = True) -> dict[str, Any]:
+    """The per-env details of the last step (``core.details()``) as Gymnasium vector infos (arrays with
+    ``_key`` masks)."""
+    n = len(d["diverged"])
     infos: dict[str, Any] = {
         "applied_rates": d["applied_rates"],
         "rotor_failed": d["rotor_failed"],
@@ -66,10 +66,9 @@ class QuadConeVectorEnv(CoreOwner, VectorEnv[NDArray[np.float32], NDArray[np.flo
     def __init__(self, num_envs: int = 1, *, num_threads: int = 1,
                  autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
                  max_episode_steps: int = 1000, render_mode: str | None = None, **kwargs: Any) -> None:
-        for name, value in (("num_envs", num_envs), ("num_threads", num_threads),
-                            ("max_episode_steps", max_episode_steps)):
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-                raise ValueError(f"{name} = {value!r} is invalid: must be an int >= 1")
+        num_envs = check_count("num_envs", num_envs)
+        num_threads = check_count("num_threads", num_threads)
+        max_episode_steps = check_count("max_episode_steps", max_episode_steps)
         try:
             mode = AutoresetMode(autoreset_mode)
         except ValueError as exc:
@@ -77,9 +76,9 @@ class QuadConeVectorEnv(CoreOwner, VectorEnv[NDArray[np.float32], NDArray[np.flo
                              f"{', '.join(m.value for m in AutoresetMode)}") from exc
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode = {render_mode!r} is invalid: must be None or 'rgb_array'")
-        self._build_core(int(num_envs), int(num_threads), int(max_episode_steps), kwargs)
+        self._build_core(num_envs, num_threads, max_episode_steps, kwargs)
         self._autoreset = _AUTORESET[mode]
-        self.num_envs = int(num_envs)
+        self.num_envs = num_envs
         self.metadata = dict(self.metadata, autoreset_mode=mode)
         self.render_mode = render_mode
         self.single_observation_space = observation_space(self._core)
@@ -120,15 +119,15 @@ class QuadConeVectorEnv(CoreOwner, VectorEnv[NDArray[np.float32], NDArray[np.flo
             self._core.reset(int(i), perturb)
         self._seeded = True
         obs, _, _, _ = self._core.outputs()
-        return obs, vector_infos(self._core, self._control_dt, with_terms=False)
+        return obs, vector_infos(self._core.details(), self._control_dt, with_terms=False)
 
     def step(self, actions: Any) -> tuple[NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_],
                                           NDArray[np.bool_], dict[str, Any]]:
         a = as_real_array("actions", actions, (self.num_envs, 8), dtype=np.float32)
         obs, reward, terminated, truncated = self._core.step(a, self._autoreset)
-        infos = vector_infos(self._core, self._control_dt)
+        d = self._core.details()
+        infos = vector_infos(d, self._control_dt)
         if self._autoreset == "same_step":
-            d = self._core.details()
             done = d["reset"] & (terminated | truncated)
             if done.any():
                 final_obs = np.full(self.num_envs, None, dtype=object)
@@ -145,10 +144,7 @@ class QuadConeVectorEnv(CoreOwner, VectorEnv[NDArray[np.float32], NDArray[np.flo
 
     def open_loop_actions(self) -> NDArray[np.float32]:
         """Per sub-env, the action commanding the paper's open-loop inputs for its rotor state."""
-        from .quadcone import open_loop_action
-
-        failed = self._core.details()["rotor_failed"]
-        return np.stack([open_loop_action(self._core, bool(f)) for f in failed])
+        return open_loop_actions(self._core)
 
     def render(self) -> Any:
         if self.render_mode != "rgb_array":
