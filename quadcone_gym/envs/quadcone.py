@@ -46,9 +46,7 @@ def make_core(num_envs: int, num_threads: int, max_steps: int, *, mode: str = "h
         )
     if "mode" in params:  # pragma: no cover - caught by Python's own signature
         raise TypeError("mode given twice")
-    phi = check_real("phi", phi, 0.0)
-    if phi >= math.pi / 4:
-        raise ValueError(f"phi = {phi} is invalid: must lie in [0, pi/4)")
+    phi = check_real("phi", phi)  # its range [0, pi/4) is checked with the other parameters, in Rust
     tgt = as_real_array("target", target, (3,))
     window = as_real_array("fault_window", fault_window, (2,))
     motor_tau = check_real("motor_tau", motor_tau, 0.0)
