@@ -95,10 +95,13 @@ struct Arm {
     s: f64,
     /// Thrust point r_i in F_B [m].
     r: Vector3<f64>,
-    /// Cone-frame rotation A_i = R_Z(−π + iπ/2)·R_X(−φ) (eq. 6).
-    cone_frame: Matrix3<f64>,
     /// Cone axis Z_Ci in F_B.
     axis: Vector3<f64>,
+    /// The rotor axis as z = z_sin·sin θ + z_cos·cos θ + z_const: the columns of A_i scaled by
+    /// s_i sin φ, −sin φ and cos φ (eq. 6 with sin(s_i θ) = s_i sin θ).
+    z_sin: Vector3<f64>,
+    z_cos: Vector3<f64>,
+    z_const: Vector3<f64>,
 }
 
 /// Precomputed model of one vehicle: parameters plus the geometry derived from them.
@@ -106,14 +109,14 @@ struct Arm {
 pub struct Model {
     params: Params,
     arms: [Arm; 4],
-    /// I_B + Σ I_Ci (constant in F_B).
-    inertia_fixed: Matrix3<f64>,
     /// Body inertia I_B.
     body_inertia: Matrix3<f64>,
     /// Σ I_Ci.
     cone_inertias: [Matrix3<f64>; 4],
+    /// I_B + Σ I_Ci + 4 I_R,transverse·1, the part of the assembly's inertia that does not turn with
+    /// the rotor axes, as (xx, yy, zz, xy, xz, yz).
+    inertia_const: [f64; 6],
     cos_phi: f64,
-    sin_phi: f64,
 }
 
 /// Per-arm quantities at a state, shared by the derivative and the diagnostics.
@@ -137,8 +140,10 @@ impl Model {
         let mut arms = [Arm {
             s: 0.0,
             r: Vector3::zeros(),
-            cone_frame: Matrix3::identity(),
             axis: Vector3::z(),
+            z_sin: Vector3::zeros(),
+            z_cos: Vector3::zeros(),
+            z_const: Vector3::z(),
         }; 4];
         let mut cone_inertias = [Matrix3::zeros(); 4];
         let body_inertia = Matrix3::from_diagonal(&Vector3::from(params.body_inertia));
@@ -148,24 +153,36 @@ impl Model {
             let angle = (i as f64 - 1.0) * std::f64::consts::FRAC_PI_2;
             let cone_frame = rot_z(-std::f64::consts::PI + i as f64 * std::f64::consts::FRAC_PI_2) * rot_x(-phi);
             let axis = cone_frame.column(2).into_owned();
+            let s = arm_sign(i);
             *arm = Arm {
-                s: arm_sign(i),
+                s,
                 r: params.arm_length * Vector3::new(angle.cos(), angle.sin(), 0.0),
-                cone_frame,
                 axis,
+                z_sin: cone_frame.column(0) * (s * phi.sin()),
+                z_cos: cone_frame.column(1) * -phi.sin(),
+                z_const: axis * phi.cos(),
             };
             // Axisymmetric inertia about the cone axis, expressed in F_B: A_i I_C A_iᵀ.
             cone_inertias[k] = Matrix3::identity() * ct + axis * axis.transpose() * (ca - ct);
             inertia_fixed += cone_inertias[k];
         }
+        let rt4 = 4.0 * params.rotor_inertia_transverse;
+        let f = &inertia_fixed;
+        let inertia_const = [
+            f[(0, 0)] + rt4,
+            f[(1, 1)] + rt4,
+            f[(2, 2)] + rt4,
+            f[(0, 1)],
+            f[(0, 2)],
+            f[(1, 2)],
+        ];
         Ok(Model {
             params,
             arms,
-            inertia_fixed,
+            inertia_const,
             body_inertia,
             cone_inertias,
             cos_phi: phi.cos(),
-            sin_phi: phi.sin(),
         })
     }
 
@@ -177,9 +194,15 @@ impl Model {
     /// A_i·R_Z(s_i θ)·R_X(φ)·e_z = A_i·(sin φ sin(s_i θ), −sin φ cos(s_i θ), cos φ).
     #[inline]
     pub fn rotor_axis(&self, k: usize, theta: f64) -> Vector3<f64> {
+        let (sin, cos) = theta.sin_cos();
+        self.rotor_axis_trig(k, sin, cos)
+    }
+
+    /// [`Model::rotor_axis`] from sin θ and cos θ.
+    #[inline]
+    fn rotor_axis_trig(&self, k: usize, sin: f64, cos: f64) -> Vector3<f64> {
         let arm = &self.arms[k];
-        let (st, ct) = (arm.s * theta).sin_cos();
-        arm.cone_frame * Vector3::new(self.sin_phi * st, -self.sin_phi * ct, self.cos_phi)
+        arm.z_sin * sin + arm.z_cos * cos + arm.z_const
     }
 
     /// Cone axis Z_Ci in F_B for arm index k (0-based).
@@ -282,18 +305,30 @@ impl Model {
     }
 
     /// [`Model::derivative`] with the rotor axes of `y` already computed.
+    ///
+    /// The angular momentum is gathered as H = J₀ ω_B + Σ_i [(I_C,axial + I_R,transverse) s_i θ̇_i Z_Ci
+    /// plus I_R,transverse s_i ϖ_i Z_Ri plus (I_R,axial − I_R,transverse) Z_Ri (Z_Ri·ω_Pi)], with the
+    /// constant J₀ = I_B + Σ I_Ci + 4 I_R,transverse·1. This is the sum of the parts' I·ω (eq. 8-11),
+    /// because each cone's inertia maps its own axis to I_C,axial times it.
     #[inline]
     fn derivative_with_axes(&self, y: &State, u: &Inputs, axes: &[Vector3<f64>; 4]) -> State {
         let p = &self.params;
         let mut dy = [0.0; STATE_LEN];
         let w = v3(y, RATES);
+        let lagged = p.cone_motor_tau > 0.0 || p.rotor_motor_tau > 0.0;
         let (cone_acc, rotor_acc) = self.motor_accelerations(y, u);
         let rt = p.rotor_inertia_transverse;
-        let ra = p.rotor_inertia_axial;
+        let d = p.rotor_inertia_axial - rt;
+        let ca_rt = p.cone_inertia_axial + rt;
+        let j = &self.inertia_const;
 
         let mut force = Vector3::zeros();
         let mut moment = Vector3::zeros();
-        let mut h = self.body_inertia * w;
+        let mut h = Vector3::new(
+            j[0] * w.x + j[3] * w.y + j[4] * w.z,
+            j[3] * w.x + j[1] * w.y + j[5] * w.z,
+            j[4] * w.x + j[5] * w.y + j[2] * w.z,
+        );
         // Σ z zᵀ over the rotors (symmetric: xx, yy, zz, xy, xz, yz); I_Ri = rt·1 + (ra − rt)·z zᵀ.
         let mut zz = [0.0f64; 6];
         let mut known = Vector3::zeros();
@@ -301,56 +336,56 @@ impl Model {
             let arm = &self.arms[k];
             let z = axes[k];
             let s = arm.s;
-            let cone_rate = y[CONE_RATE + k];
-            let rotor_rate = y[ROTOR_RATE + k];
+            let cone_rate = s * y[CONE_RATE + k];
+            let rotor_rate = s * y[ROTOR_RATE + k];
             // Spin relative to the body (eq. 26); thrust along +Z_Ri at the arm tip (eq. 21, Prop. 2).
-            let (_, spin_sq) = self.spin(cone_rate, rotor_rate);
+            let (_, spin_sq) = self.spin(y[CONE_RATE + k], y[ROTOR_RATE + k]);
             let thrust = z * (p.k_f * spin_sq);
             force += thrust;
             // Drag moment opposing the spin s_i Ω_i about Z_Ri (eq. 22, Prop. 3).
             moment += arm.r.cross(&thrust) - z * (p.k_m * spin_sq * s);
             // Angular velocities relative to the world, in F_B (eq. 8-11).
-            let rel = arm.axis * (s * cone_rate);
-            let w_cone = w + rel;
-            let w_prop = w_cone + z * (s * rotor_rate);
+            let rel = arm.axis * cone_rate;
+            let w_prop = w + rel + z * rotor_rate;
             let z_w = z.dot(&w_prop);
-            h += self.cone_inertias[k] * w_cone + self.rotor_momentum(&z, &w_prop);
+            h += rel * ca_rt + z * (rt * rotor_rate + d * z_w);
             zz[0] += z.x * z.x;
             zz[1] += z.y * z.y;
             zz[2] += z.z * z.z;
             zz[3] += z.x * z.y;
             zz[4] += z.x * z.z;
             zz[5] += z.y * z.z;
-            // Cone: d/dt(I_C ω_C)|_B beyond I_C ω̇_B is the cone-motor acceleration term (eq. 13).
-            known += arm.axis * (p.cone_inertia_axial * s * cone_acc[k]);
             // Rotor: d/dt(I_R ω_P)|_B beyond I_R ω̇_B (eq. 12), with ż = (s θ̇ Z_C) × z.
             let z_dot = rel.cross(&z);
-            let w_prop_dot_known = arm.axis * (s * cone_acc[k]) + z * (s * rotor_acc[k]) + z_dot * (s * rotor_rate);
-            let zdot_w = z_dot.dot(&w_prop);
-            let z_wdot = s * cone_acc[k] * z.dot(&arm.axis) + s * rotor_acc[k];
-            known += w_prop_dot_known * rt + (z * (zdot_w + z_wdot) + z_dot * z_w) * (ra - rt);
+            known += z_dot * (rt * rotor_rate + d * z_w) + z * (d * z_dot.dot(&w_prop));
+            if lagged {
+                // Motor accelerations: the cone's (eq. 13) and the rotor's, through ω̇_P.
+                let (a_c, a_r) = (s * cone_acc[k], s * rotor_acc[k]);
+                known += arm.axis * (ca_rt * a_c) + z * (rt * a_r + d * (a_c * z.dot(&arm.axis) + a_r));
+            }
         }
         // Euler equation of the assembly in F_B: one 3×3 solve for ω̇_B (eq. 12-14).
         let rhs = moment - w.cross(&h) - known;
-        let d = ra - rt;
-        let f = &self.inertia_fixed;
         let m = [
-            f[(0, 0)] + 4.0 * rt + d * zz[0],
-            f[(1, 1)] + 4.0 * rt + d * zz[1],
-            f[(2, 2)] + 4.0 * rt + d * zz[2],
-            f[(0, 1)] + d * zz[3],
-            f[(0, 2)] + d * zz[4],
-            f[(1, 2)] + d * zz[5],
+            j[0] + d * zz[0],
+            j[1] + d * zz[1],
+            j[2] + d * zz[2],
+            j[3] + d * zz[3],
+            j[4] + d * zz[4],
+            j[5] + d * zz[5],
         ];
         let w_dot = solve_symmetric3(&m, &rhs);
 
-        // Translation (eq. 16), Z up.
-        let q = attitude(y);
-        let acc = (q * force) / p.mass - Vector3::new(0.0, 0.0, p.gravity);
+        // Translation (eq. 16), Z up: the thrust turned to the world frame by the attitude q, as
+        // q f q* / |q|² (the RK4 stages' quaternions are not exactly of unit length).
+        let qr = Quaternion::new(y[QUAT], y[QUAT + 1], y[QUAT + 2], y[QUAT + 3]);
+        let (qw, qv) = (qr.w, qr.imag());
+        let qv2 = qv.norm_squared();
+        let turned = force * (qw * qw - qv2) + qv * (2.0 * qv.dot(&force)) + qv.cross(&force) * (2.0 * qw);
+        let acc = turned / ((qw * qw + qv2) * p.mass) - Vector3::new(0.0, 0.0, p.gravity);
         put3(&mut dy, POS, &v3(y, VEL));
         put3(&mut dy, VEL, &acc);
         // Attitude kinematics: q̇ = ½ q ⊗ (0, ω_B).
-        let qr = Quaternion::new(y[QUAT], y[QUAT + 1], y[QUAT + 2], y[QUAT + 3]);
         let qd = qr * Quaternion::new(0.0, w.x, w.y, w.z) * 0.5;
         dy[QUAT] = qd.w;
         dy[QUAT + 1] = qd.i;
@@ -428,13 +463,106 @@ impl Model {
         }
     }
 
+    /// RK4 step for constant cone rates (ideal cone motors): the cone angles move linearly, so the
+    /// axes at the half and full step come from `trig` advanced by the angle-addition formulas, and
+    /// stages 2 and 3 share theirs. Returns the rotor axes at the new state.
+    #[inline]
+    fn rk4_step_constant_cones(
+        &self,
+        y: &mut State,
+        u: &Inputs,
+        axes1: &[Vector3<f64>; 4],
+        trig: &mut ConeTrig,
+    ) -> [Vector3<f64>; 4] {
+        let h = self.params.dt;
+        let k1 = self.derivative_with_axes(y, u, axes1);
+        let y2 = axpy(y, 0.5 * h, &k1);
+        trig.advance();
+        let axes2 = self.rotor_axes_trig(trig);
+        let k2 = self.derivative_with_axes(&y2, u, &axes2);
+        let y3 = axpy(y, 0.5 * h, &k2);
+        let k3 = self.derivative_with_axes(&y3, u, &axes2);
+        let y4 = axpy(y, h, &k3);
+        trig.advance();
+        let axes4 = self.rotor_axes_trig(trig);
+        let k4 = self.derivative_with_axes(&y4, u, &axes4);
+        for i in 0..STATE_LEN {
+            y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+        normalize_quaternion(y);
+        // All four stages have the slope θ̇, so RK4's angle update is exactly stage 4's θ + h·θ̇.
+        let a = CONE_ANGLE..CONE_ANGLE + 4;
+        y[a.clone()].copy_from_slice(&y4[a]);
+        axes4
+    }
+
+    #[inline]
+    fn rotor_axes_trig(&self, t: &ConeTrig) -> [Vector3<f64>; 4] {
+        std::array::from_fn(|k| self.rotor_axis_trig(k, t.sin[k], t.cos[k]))
+    }
+
     /// Advances `n` physics steps holding the motor commands `u` [rad/s] (saturated to the motor ranges).
     #[inline]
     pub fn step(&self, y: &mut State, u: &Inputs, n: usize) {
         let u = self.apply_commands(y, u);
-        let mut axes = self.rotor_axes(y);
-        for _ in 0..n {
-            axes = self.rk4_step_from(y, &u, axes);
+        if self.params.cone_motor_tau == 0.0 {
+            let half = 0.5 * self.params.dt;
+            let mut done = 0;
+            while done < n {
+                // Restart the angle-addition walk from the state's angles every TRIG_RESYNC steps, so
+                // its rounding (about one ulp per half step) never accumulates beyond ~1e-14.
+                let mut trig = ConeTrig::new(y, half);
+                let mut axes = self.rotor_axes_trig(&trig);
+                for _ in 0..TRIG_RESYNC.min(n - done) {
+                    axes = self.rk4_step_constant_cones(y, &u, &axes, &mut trig);
+                }
+                done += TRIG_RESYNC.min(n - done);
+            }
+        } else {
+            let mut axes = self.rotor_axes(y);
+            for _ in 0..n {
+                axes = self.rk4_step_from(y, &u, axes);
+            }
+        }
+    }
+}
+
+/// Physics steps between fresh evaluations of sin and cos of the cone angles (constant cone rates).
+const TRIG_RESYNC: usize = 16;
+
+/// sin and cos of the four cone angles θ_i, and of the half-step increment θ̇_i·h/2, for cone angles
+/// that move at constant rates.
+#[derive(Debug, Clone, Copy)]
+struct ConeTrig {
+    sin: [f64; 4],
+    cos: [f64; 4],
+    step_sin: [f64; 4],
+    step_cos: [f64; 4],
+}
+
+impl ConeTrig {
+    #[inline]
+    fn new(y: &State, half: f64) -> Self {
+        let mut t = ConeTrig {
+            sin: [0.0; 4],
+            cos: [0.0; 4],
+            step_sin: [0.0; 4],
+            step_cos: [0.0; 4],
+        };
+        for k in 0..4 {
+            (t.sin[k], t.cos[k]) = y[CONE_ANGLE + k].sin_cos();
+            (t.step_sin[k], t.step_cos[k]) = (half * y[CONE_RATE + k]).sin_cos();
+        }
+        t
+    }
+
+    /// θ_i ← θ_i + θ̇_i·h/2: sin(a + b) = sin a cos b + cos a sin b, cos(a + b) = cos a cos b − sin a sin b.
+    #[inline]
+    fn advance(&mut self) {
+        for k in 0..4 {
+            let (s, c) = (self.sin[k], self.cos[k]);
+            self.sin[k] = s * self.step_cos[k] + c * self.step_sin[k];
+            self.cos[k] = c * self.step_cos[k] - s * self.step_sin[k];
         }
     }
 }

@@ -144,11 +144,19 @@ fn zero_inputs_fall_freely_with_attitude_unchanged() {
 }
 
 fn random_free_vehicle(rng: &mut StdRng, dt: f64) -> (Model, State, [f64; 8]) {
+    random_free_vehicle_with_lag(rng, dt, 0.0)
+}
+
+/// A vehicle without thrust or drag (no external moment) whose motors, with time constant `tau`
+/// (0: ideal), are driven to random rates.
+fn random_free_vehicle_with_lag(rng: &mut StdRng, dt: f64, tau: f64) -> (Model, State, [f64; 8]) {
     let p = Params {
         k_f: 0.0,
         k_m: 0.0,
         cone_inertia_transverse: 0.0,
         rotor_inertia_transverse: 0.0,
+        cone_motor_tau: tau,
+        rotor_motor_tau: tau,
         dt,
         ..Params::default()
     };
@@ -195,6 +203,30 @@ fn angular_momentum_is_conserved_to_fourth_order() {
         assert!(coarse < 1e-6, "trial {trial}: relative drift {coarse} at dt = 1 ms");
         let ratio = coarse / fine;
         println!("trial {trial}: drift {coarse:.3e} at 1 ms, {fine:.3e} at 0.5 ms, ratio {ratio:.2}");
+        assert!(
+            (12.0..20.0).contains(&ratio),
+            "trial {trial}: drift ratio {ratio} (coarse {coarse}, fine {fine})"
+        );
+    }
+}
+
+#[test]
+fn angular_momentum_is_conserved_while_lagged_motors_spin_up() {
+    // The motor torques are internal: while the cone and rotor motors accelerate (eq. 12-13's
+    // θ̈ and ϖ̇ terms), the total angular momentum stays constant, to RK4's order.
+    let mut rng = StdRng::seed_from_u64(11);
+    for trial in 0..3 {
+        let (model, y, u) = random_free_vehicle_with_lag(&mut rng, 1e-3, 0.05);
+        let coarse = momentum_drift(&model, y, &u);
+        let fine_model = Model::new(Params {
+            dt: 5e-4,
+            ..*model.params()
+        })
+        .unwrap();
+        let fine = momentum_drift(&fine_model, y, &u);
+        let ratio = coarse / fine;
+        println!("lagged trial {trial}: drift {coarse:.3e} at 1 ms, {fine:.3e} at 0.5 ms, ratio {ratio:.2}");
+        assert!(coarse < 1e-6, "trial {trial}: relative drift {coarse} at dt = 1 ms");
         assert!(
             (12.0..20.0).contains(&ratio),
             "trial {trial}: drift ratio {ratio} (coarse {coarse}, fine {fine})"
