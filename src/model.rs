@@ -104,11 +104,21 @@ struct Arm {
     z_const: Vector3<f64>,
 }
 
+/// The arms' fixed geometry as arrays over the four arms, component first (`r[c][k]` is component c
+/// of arm k), for the derivative's per-arm loop.
+#[derive(Debug, Clone, Copy, Default)]
+struct ArmArrays {
+    s: [f64; 4],
+    r: [[f64; 4]; 3],
+    axis: [[f64; 4]; 3],
+}
+
 /// Precomputed model of one vehicle: parameters plus the geometry derived from them.
 #[derive(Debug, Clone)]
 pub struct Model {
     params: Params,
     arms: [Arm; 4],
+    arm_arrays: ArmArrays,
     /// Body inertia I_B.
     body_inertia: Matrix3<f64>,
     /// Σ I_Ci.
@@ -176,9 +186,18 @@ impl Model {
             f[(0, 2)],
             f[(1, 2)],
         ];
+        let mut arm_arrays = ArmArrays::default();
+        for (k, arm) in arms.iter().enumerate() {
+            arm_arrays.s[k] = arm.s;
+            for c in 0..3 {
+                arm_arrays.r[c][k] = arm.r[c];
+                arm_arrays.axis[c][k] = arm.axis[c];
+            }
+        }
         Ok(Model {
             params,
             arms,
+            arm_arrays,
             inertia_const,
             body_inertia,
             cone_inertias,
@@ -322,48 +341,86 @@ impl Model {
         let ca_rt = p.cone_inertia_axial + rt;
         let j = &self.inertia_const;
 
-        let mut force = Vector3::zeros();
-        let mut moment = Vector3::zeros();
-        let mut h = Vector3::new(
-            j[0] * w.x + j[3] * w.y + j[4] * w.z,
-            j[3] * w.x + j[1] * w.y + j[5] * w.z,
-            j[4] * w.x + j[5] * w.y + j[2] * w.z,
-        );
-        // Σ z zᵀ over the rotors (symmetric: xx, yy, zz, xy, xz, yz); I_Ri = rt·1 + (ra − rt)·z zᵀ.
-        let mut zz = [0.0f64; 6];
-        let mut known = Vector3::zeros();
+        // Per-arm terms, computed as arrays over the four arms (one straight-line loop that the
+        // compiler can run two arms at a time), then summed in arm order.
+        let g = &self.arm_arrays;
+        let (wx, wy, wz) = (w.x, w.y, w.z);
+        let mut f = [[0.0f64; 4]; 3];
+        let mut mo = [[0.0f64; 4]; 3];
+        let mut hh = [[0.0f64; 4]; 3];
+        let mut kn = [[0.0f64; 4]; 3];
+        let mut zz = [[0.0f64; 4]; 6];
         for k in 0..4 {
-            let arm = &self.arms[k];
-            let z = axes[k];
-            let s = arm.s;
+            let s = g.s[k];
+            let (zx, zy, zz_) = (axes[k].x, axes[k].y, axes[k].z);
             let cone_rate = s * y[CONE_RATE + k];
             let rotor_rate = s * y[ROTOR_RATE + k];
             // Spin relative to the body (eq. 26); thrust along +Z_Ri at the arm tip (eq. 21, Prop. 2).
-            let (_, spin_sq) = self.spin(y[CONE_RATE + k], y[ROTOR_RATE + k]);
-            let thrust = z * (p.k_f * spin_sq);
-            force += thrust;
-            // Drag moment opposing the spin s_i Ω_i about Z_Ri (eq. 22, Prop. 3).
-            moment += arm.r.cross(&thrust) - z * (p.k_m * spin_sq * s);
-            // Angular velocities relative to the world, in F_B (eq. 8-11).
-            let rel = arm.axis * cone_rate;
-            let w_prop = w + rel + z * rotor_rate;
-            let z_w = z.dot(&w_prop);
-            h += rel * ca_rt + z * (rt * rotor_rate + d * z_w);
-            zz[0] += z.x * z.x;
-            zz[1] += z.y * z.y;
-            zz[2] += z.z * z.z;
-            zz[3] += z.x * z.y;
-            zz[4] += z.x * z.z;
-            zz[5] += z.y * z.z;
-            // Rotor: d/dt(I_R ω_P)|_B beyond I_R ω̇_B (eq. 12), with ż = (s θ̇ Z_C) × z.
-            let z_dot = rel.cross(&z);
-            known += z_dot * (rt * rotor_rate + d * z_w) + z * (d * z_dot.dot(&w_prop));
-            if lagged {
+            let spin = y[CONE_RATE + k] * self.cos_phi + y[ROTOR_RATE + k];
+            let spin_sq = spin * spin.abs();
+            let t = p.k_f * spin_sq;
+            let (fx, fy, fz) = (zx * t, zy * t, zz_ * t);
+            f[0][k] = fx;
+            f[1][k] = fy;
+            f[2][k] = fz;
+            // r × thrust, and the drag moment opposing the spin s_i Ω_i about Z_Ri (eq. 22, Prop. 3).
+            let (rx, ry, rz) = (g.r[0][k], g.r[1][k], g.r[2][k]);
+            let drag = p.k_m * spin_sq * s;
+            mo[0][k] = ry * fz - rz * fy - zx * drag;
+            mo[1][k] = rz * fx - rx * fz - zy * drag;
+            mo[2][k] = rx * fy - ry * fx - zz_ * drag;
+            // Angular velocities relative to the world, in F_B (eq. 8-11): rel = s θ̇ Z_C, and the
+            // propeller's ω_P = ω_B + rel + s ϖ Z_R.
+            let (ex, ey, ez) = (
+                g.axis[0][k] * cone_rate,
+                g.axis[1][k] * cone_rate,
+                g.axis[2][k] * cone_rate,
+            );
+            let (px, py, pz) = (
+                wx + ex + zx * rotor_rate,
+                wy + ey + zy * rotor_rate,
+                wz + ez + zz_ * rotor_rate,
+            );
+            let z_w = zx * px + zy * py + zz_ * pz;
+            let c = rt * rotor_rate + d * z_w;
+            hh[0][k] = ex * ca_rt + zx * c;
+            hh[1][k] = ey * ca_rt + zy * c;
+            hh[2][k] = ez * ca_rt + zz_ * c;
+            zz[0][k] = zx * zx;
+            zz[1][k] = zy * zy;
+            zz[2][k] = zz_ * zz_;
+            zz[3][k] = zx * zy;
+            zz[4][k] = zx * zz_;
+            zz[5][k] = zy * zz_;
+            // Rotor: d/dt(I_R ω_P)|_B beyond I_R ω̇_B (eq. 12), with ż = rel × z.
+            let (dx, dy_, dz) = (ey * zz_ - ez * zy, ez * zx - ex * zz_, ex * zy - ey * zx);
+            let zd_w = d * (dx * px + dy_ * py + dz * pz);
+            kn[0][k] = dx * c + zx * zd_w;
+            kn[1][k] = dy_ * c + zy * zd_w;
+            kn[2][k] = dz * c + zz_ * zd_w;
+        }
+        if lagged {
+            for k in 0..4 {
                 // Motor accelerations: the cone's (eq. 13) and the rotor's, through ω̇_P.
-                let (a_c, a_r) = (s * cone_acc[k], s * rotor_acc[k]);
-                known += arm.axis * (ca_rt * a_c) + z * (rt * a_r + d * (a_c * z.dot(&arm.axis) + a_r));
+                let (a_c, a_r) = (g.s[k] * cone_acc[k], g.s[k] * rotor_acc[k]);
+                let z = axes[k];
+                let axis = Vector3::new(g.axis[0][k], g.axis[1][k], g.axis[2][k]);
+                let extra = axis * (ca_rt * a_c) + z * (rt * a_r + d * (a_c * z.dot(&axis) + a_r));
+                for c in 0..3 {
+                    kn[c][k] += extra[c];
+                }
             }
         }
+        let sum = |a: &[f64; 4]| a[0] + a[1] + a[2] + a[3];
+        let force = Vector3::new(sum(&f[0]), sum(&f[1]), sum(&f[2]));
+        let moment = Vector3::new(sum(&mo[0]), sum(&mo[1]), sum(&mo[2]));
+        let known = Vector3::new(sum(&kn[0]), sum(&kn[1]), sum(&kn[2]));
+        let h = Vector3::new(
+            j[0] * wx + j[3] * wy + j[4] * wz + sum(&hh[0]),
+            j[3] * wx + j[1] * wy + j[5] * wz + sum(&hh[1]),
+            j[4] * wx + j[5] * wy + j[2] * wz + sum(&hh[2]),
+        );
+        let zz: [f64; 6] = std::array::from_fn(|c| sum(&zz[c]));
         // Euler equation of the assembly in F_B: one 3×3 solve for ω̇_B (eq. 12-14).
         let rhs = moment - w.cross(&h) - known;
         let m = [
