@@ -163,3 +163,20 @@ def test_parameters_are_accepted_or_rejected_with_a_named_value_error(params) ->
         return
     sim.step(np.zeros(4), np.full(4, 300.0), n=2)
     assert all(np.all(np.isfinite(v)) for v in sim.state().values())
+
+
+def test_step_accepts_any_real_action_layout_and_gives_the_same_result() -> None:
+    # float32 arrays of shape (8,) take the direct path; lists, float64 and strided arrays are
+    # converted first. All of them must step the same way.
+    rng = np.random.default_rng(3)
+    action = rng.uniform(-1, 1, 8).astype(np.float32)
+    strided = np.zeros(16, dtype=np.float32)
+    strided[::2] = action
+    forms = [action, action.tolist(), action.astype(np.float64), strided[::2]]
+    results = []
+    for form in forms:
+        env = gym.make("QuadCone-v0")
+        env.reset(seed=5)
+        results.append(env.step(form)[0])
+    for obs in results[1:]:
+        np.testing.assert_array_equal(obs, results[0])

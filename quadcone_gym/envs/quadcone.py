@@ -272,13 +272,16 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         return obs, info
 
     def step(self, action: Any) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
-        if not (type(action) is np.ndarray and action.dtype == np.float32 and action.shape == (8,)):
-            action = as_real_array("action", action, (8,), dtype=np.float32)
-        # Finiteness is checked in Rust: NaN or inf raise ValueError and change nothing.
-        obs, reward, terminated, truncated, info = self._core.step_one(action)
+        try:
+            # A float32 array of shape (8,) goes straight to Rust, which checks shape and finiteness
+            # (NaN or inf raise ValueError and change nothing); anything else raises TypeError there
+            # and is converted here, with the checks that name the argument.
+            out = self._core.step_one(action)
+        except TypeError:
+            out = self._core.step_one(as_real_array("action", action, (8,), dtype=np.float32))
         if self.render_mode == "human":
             self.render()
-        return obs, reward, terminated, truncated, info
+        return out
 
     def state(self) -> NDArray[np.float64]:
         """The raw simulator state (length 25, see `quadcone_gym.STATE_FIELDS`)."""

@@ -7,7 +7,7 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArra
 use pyo3::exceptions::{PyIndexError, PyTypeError, PyValueError};
 use pyo3::intern;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyString};
 
 use crate::analysis;
 use crate::env::{self, Autoreset, EnvConfig, EnvCore, Mode, ACT_LEN, N_TERMS, OBS_LEN};
@@ -276,6 +276,8 @@ type StepArrays<'py> = (
 #[pyclass(module = "quadcone_gym._core")]
 pub struct EnvCoreHandle {
     core: EnvCore,
+    /// The names of `info["reward_terms"]`, made once as Python strings.
+    term_keys: [Py<PyString>; N_TERMS],
 }
 
 #[pymethods]
@@ -284,6 +286,7 @@ impl EnvCoreHandle {
     #[pyo3(signature = (mode, num_envs=1, num_threads=1, substeps=10, target=(0.0, 0.0, 1.0), fault_window=(1.0, 5.0), max_steps=0, terminate_distance=2.0, allow_reverse_cone=false, **kwargs))]
     #[allow(clippy::too_many_arguments)]
     fn new(
+        py: Python<'_>,
         mode: &str,
         num_envs: usize,
         num_threads: usize,
@@ -316,6 +319,7 @@ impl EnvCoreHandle {
         )?;
         Ok(EnvCoreHandle {
             core: EnvCore::new(cfg, num_envs, num_threads)?,
+            term_keys: env::REWARD_TERMS.map(|name| PyString::intern(py, name).unbind()),
         })
     }
 
@@ -419,18 +423,27 @@ impl EnvCoreHandle {
 
     /// Steps environment 0 of a single-env core: `action` is a float32 array of length 8 (finite).
     /// Returns (obs, reward, terminated, truncated, info) as `QuadConeEnv.step` does.
-    fn step_one<'py>(&mut self, py: Python<'py>, action: PyReadonlyArray1<'py, f32>) -> PyResult<SingleStep<'py>> {
-        let view = action.as_array();
-        if view.len() != ACT_LEN || self.core.len() != 1 {
+    ///
+    /// `action` must be a contiguous float32 array of shape (8,); anything else raises TypeError
+    /// (on which the Python env converts the input with its named checks and calls again).
+    fn step_one<'py>(&mut self, py: Python<'py>, action: &Bound<'py, PyAny>) -> PyResult<SingleStep<'py>> {
+        let not_f32 = || PyTypeError::new_err("action must be a contiguous float32 array of shape (8,)");
+        let values = action
+            .cast::<PyArray1<f32>>()
+            .map_err(|_| not_f32())?
+            .to_vec()
+            .map_err(|_| not_f32())?;
+        let a: [f32; ACT_LEN] = values.try_into().map_err(|v: Vec<f32>| {
+            PyValueError::new_err(format!(
+                "action must have shape (8,) for a single env, got {} values",
+                v.len()
+            ))
+        })?;
+        if self.core.len() != 1 {
             return Err(PyValueError::new_err(format!(
-                "action must have shape (8,) for a single env, got {} values for {} envs",
-                view.len(),
+                "step_one needs a single-env core, this one has {} envs",
                 self.core.len()
             )));
-        }
-        let mut a = [0f32; ACT_LEN];
-        for (dst, v) in a.iter_mut().zip(view.iter()) {
-            *dst = *v;
         }
         self.core.step(&a, Autoreset::Disabled)?;
         let slot = &self.core.slots()[0];
@@ -644,8 +657,8 @@ impl EnvCoreHandle {
         d.set_item(intern!(py, "time"), slot.steps as f64 * cfg.control_dt())?;
         if with_terms {
             let terms = PyDict::new(py);
-            for (name, v) in env::REWARD_TERMS.iter().zip(out.terms) {
-                terms.set_item(*name, v)?;
+            for (name, v) in self.term_keys.iter().zip(out.terms) {
+                terms.set_item(name.bind(py), v)?;
             }
             d.set_item(intern!(py, "reward_terms"), terms)?;
         }
