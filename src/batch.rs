@@ -11,6 +11,11 @@ use crate::params::{Error, Params};
 /// Vehicles at or above this count per call are split across the worker threads.
 pub const PARALLEL_MIN: usize = 64;
 
+/// Chunks handed out per worker thread in one parallel call.
+const CHUNKS_PER_THREAD: usize = 8;
+/// Fewest items in one chunk.
+const MIN_CHUNK: usize = 16;
+
 /// A pool of worker threads, or none (the caller's thread does the work).
 pub struct Workers {
     pool: Option<rayon::ThreadPool>,
@@ -49,7 +54,9 @@ impl Workers {
     {
         match &self.pool {
             Some(pool) if a.len() >= PARALLEL_MIN => {
-                let chunk = a.len().div_ceil(self.threads).max(1);
+                // Several chunks per thread, so that work stealing evens out a core slowed by
+                // other load (each item is independent, so the split never changes a result).
+                let chunk = a.len().div_ceil(self.threads * CHUNKS_PER_THREAD).max(MIN_CHUNK);
                 pool.install(|| {
                     a.par_chunks_mut(chunk).zip(b.par_chunks(chunk)).for_each(|(ca, cb)| {
                         for (x, y) in ca.iter_mut().zip(cb) {
