@@ -17,6 +17,7 @@ import os
 import platform
 import statistics
 import time
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -49,6 +50,7 @@ def single_env_block(env_id: str, steps: int) -> tuple[Callable[[], None], int]:
     env = gym.make(env_id)
     env.reset(seed=0)
     action = env.action_space.sample() if env_id != "CartPole-v1" else 0
+    env.step(action)  # the passive checker's first-step checks, out of the timing
     if env_id.startswith("QuadCone"):
         env.reset(seed=0, options={"perturb": False})
         action = env.unwrapped.open_loop_action()  # type: ignore[attr-defined]
@@ -60,6 +62,31 @@ def single_env_block(env_id: str, steps: int) -> tuple[Callable[[], None], int]:
                 env.reset()
 
     return block, steps
+
+
+class NullEnv(gym.Env[np.ndarray, np.ndarray]):
+    """An env with QuadCone-v0's spaces whose step does no work: under ``gymnasium.make`` it measures the
+    floor that the wrapper chain (TimeLimit, OrderEnforcing, PassiveEnvChecker) and the calling loop put
+    under any env's step."""
+
+    observation_space = gym.spaces.Box(-1.0, 1.0, (35,), np.float32)
+    action_space = gym.spaces.Box(-1.0, 1.0, (8,), np.float32)
+
+    def __init__(self) -> None:
+        self._obs = np.zeros(35, dtype=np.float32)
+        self._info: dict[str, Any] = {}
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> Any:
+        super().reset(seed=seed)
+        return self._obs, self._info
+
+    def step(self, action: Any) -> Any:
+        return self._obs, 0.0, False, False, self._info
+
+
+gym.register("BenchNull-v0", entry_point=NullEnv, max_episode_steps=1000)
+# The null env returns the same objects on every call on purpose (it is a floor, not an env to use).
+warnings.filterwarnings("ignore", message=".*share an object.*")
 
 
 def rust_only_block(num_envs: int, steps: int, threads: int = 1) -> tuple[Callable[[], None], int]:
@@ -203,13 +230,17 @@ def main(argv: list[str] | None = None) -> None:
 
     single = paired({"cartpole": single_env_block("CartPole-v1", 2000),
                      "quadcone": single_env_block("QuadCone-v0", 2000),
-                     "rust": rust_only_block(1, 2000)}, repeats)
-    cart, quad, rust1 = single["cartpole"], single["quadcone"], single["rust"]
-    res["single"] = {"cartpole_us": cart * 1e6, "quadcone_us": quad * 1e6, "rust_only_us": rust1 * 1e6}
+                     "null": single_env_block("BenchNull-v0", 2000),
+                     "rust": rust_only_block(1, 2000)}, 2 * repeats + 1)
+    cart, quad, null, rust1 = single["cartpole"], single["quadcone"], single["null"], single["rust"]
+    res["single"] = {"cartpole_us": cart * 1e6, "quadcone_us": quad * 1e6, "rust_only_us": rust1 * 1e6,
+                     "null_env_us": null * 1e6}
     rows += [
         ("single env step", "QuadCone-v0 / CartPole-v1", quad / cart, f"{quad * 1e6:.2f} µs / {cart * 1e6:.2f} µs"),
         ("Python overhead", "QuadCone-v0 step / Rust-only step", quad / rust1,
          f"{quad * 1e6:.2f} µs / {rust1 * 1e6:.2f} µs"),
+        ("Python overhead", "of which gymnasium.make's wrappers and the loop (null env)", null / (quad - rust1),
+         f"{null * 1e6:.2f} µs of {(quad - rust1) * 1e6:.2f} µs"),
     ]
 
     res["vector"] = {}
@@ -218,6 +249,8 @@ def main(argv: list[str] | None = None) -> None:
         blocks = {"vector": vector_env_block(n, steps), "rust": rust_only_block(n, steps)}
         if n in (64, 1024):
             blocks["sync"] = sync_vector_env_block(n, max(2, 4000 // n))
+        if n == 1024:
+            blocks["vector_2"] = vector_env_block(n, steps, threads=2)
         t = paired(blocks, repeats)
         vec, rust = t["vector"], t["rust"]
         entry = {"vector_us_per_env": vec / n * 1e6, "rust_us_per_env": rust / n * 1e6}
@@ -228,6 +261,11 @@ def main(argv: list[str] | None = None) -> None:
             entry["sync_us_per_env"] = sync / n * 1e6
             rows.append((f"vector env, N = {n}", "SyncVectorEnv / vector env (speed-up)", sync / vec,
                          f"{sync / n * 1e6:.3f} / {vec / n * 1e6:.3f} µs"))
+        if "vector_2" in t:
+            vec2 = t["vector_2"]
+            entry["vector_2_threads_us_per_env"] = vec2 / n * 1e6
+            rows.append((f"vector env, N = {n}", "SyncVectorEnv / vector env on 2 threads (speed-up)",
+                         t["sync"] / vec2, f"{t['sync'] / n * 1e6:.3f} / {vec2 / n * 1e6:.3f} µs"))
         res["vector"][str(n)] = entry
     t = paired({"one": rust_only_block(4096, 10, threads=1), "two": rust_only_block(4096, 10, threads=2)}, repeats)
     t1, t2 = t["one"], t["two"]
@@ -248,14 +286,62 @@ def main(argv: list[str] | None = None) -> None:
                          ppo["env_share"], ""))
 
     res["rows"] = [{"what": w, "measure": m, "value": v, "detail": d} for w, m, v, d in rows]
+    res["targets"] = targets(res)
     lines = [f"Machine: {res['machine']}. Medians of {repeats} blocks; `python bench/bench.py`.", "",
              "| what | measure | value | detail |", "|---|---|---|---|"]
     lines += [f"| {w} | {m} | {v:.3g} | {d} |" for w, m, v, d in rows]
+    lines += ["", "| target (issue #7) | required | measured | |", "|---|---|---|---|"]
+    lines += [f"| {t['target']} | {t['required']} | {t['measured']:.3g} | {'met' if t['met'] else 'missed'} |"
+              for t in res["targets"]]
+    lines += ["", *requirements(res)]
     table = "\n".join(lines)
     print(table)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "results.json").write_text(json.dumps(res, indent=2) + "\n")
     (args.out / "results.md").write_text(table + "\n")
+
+
+def targets(res: dict[str, Any]) -> list[dict[str, Any]]:
+    """The issue's targets against this run's measurements."""
+    single, vec = res["single"], res["vector"]["1024"]
+    out = [
+        ("single env step / CartPole-v1", "<= 0.5", single["quadcone_us"] / single["cartpole_us"], 0.5, "le"),
+        ("Python overhead factor", "<= 1.3", single["quadcone_us"] / single["rust_only_us"], 1.3, "le"),
+        ("vector env / Rust-only, N = 1024", "<= 1.1", vec["vector_us_per_env"] / vec["rust_us_per_env"], 1.1, "le"),
+        ("2 threads vs 1, N = 4096", ">= 1.7",
+         res["threads_4096"]["one_thread_ms"] / res["threads_4096"]["two_threads_ms"], 1.7, "ge"),
+        ("speed-up over SyncVectorEnv, N = 1024", ">= 30",
+         vec["sync_us_per_env"] / min(vec["vector_us_per_env"], vec["vector_2_threads_us_per_env"]), 30.0, "ge"),
+    ]
+    if "ppo" in res:
+        out.append(("env share of PPO wall time", "<= 0.10", res["ppo"]["env_share"], 0.10, "le"))
+    return [{"target": t, "required": r, "measured": m, "met": m <= lim if op == "le" else m >= lim}
+            for t, r, m, lim, op in out]
+
+
+def requirements(res: dict[str, Any]) -> list[str]:
+    """What the missed targets would need, from this run's own measurements."""
+    single, vec = res["single"], res["vector"]["1024"]
+    cart, quad, rust, null = (single[k] for k in ("cartpole_us", "quadcone_us", "rust_only_us", "null_env_us"))
+    over = quad - rust
+    # Step = p + o (physics p, per-step Python cost o). Both single-env targets: p + o <= 0.5 C and
+    # o <= 0.3 p, so o <= 0.3 (0.5 C - o), i.e. o <= 0.15 C / 1.3.
+    joint = 0.15 * cart / 1.3
+    # SyncVectorEnv steps each sub-env through the same physics: sync = p + O per env, the vector env
+    # p / T (T: thread speed-up). Speed-up 30 needs (p + O) T / p >= 30, i.e. p <= O T / (30 - T).
+    threads = res["threads_4096"]["one_thread_ms"] / res["threads_4096"]["two_threads_ms"]
+    rust_1024 = vec["rust_us_per_env"]
+    sync_over = vec["sync_us_per_env"] - rust_1024
+    p_needed = sync_over * threads / (30.0 - threads)
+    return [
+        f"- Single env: the step costs {rust:.2f} µs of Rust and {over:.2f} µs of Python per step, "
+        f"{null:.2f} µs of which is gymnasium.make's wrapper chain and the loop around a null env. "
+        f"Both single-env targets together need the Python part <= 0.15 x CartPole / 1.3 = {joint:.2f} µs.",
+        f"- SyncVectorEnv runs each sub-env's physics too: {vec['sync_us_per_env']:.2f} µs per env, "
+        f"{sync_over:.2f} µs above the Rust cost. With the measured {threads:.2f}x thread speed-up, 30x "
+        f"needs the physics of one control step <= {sync_over:.2f} x {threads:.2f} / (30 - {threads:.2f}) "
+        f"= {p_needed:.2f} µs; it takes {rust_1024:.2f} µs per vehicle (x{rust_1024 / p_needed:.1f}).",
+    ]
 
 
 if __name__ == "__main__":
