@@ -532,24 +532,27 @@ impl Model {
         trig: &mut ConeTrig,
     ) -> [Vector3<f64>; 4] {
         let h = self.params.dt;
+        // The derivative reads the cone angles only through the axes, and the motor rates are
+        // constant, so the stages need only position, velocity, attitude and body rates.
         let k1 = self.derivative_with_axes(y, u, axes1);
-        let y2 = axpy(y, 0.5 * h, &k1);
+        let y2 = axpy_moving(y, 0.5 * h, &k1);
         trig.advance();
         let axes2 = self.rotor_axes_trig(trig);
         let k2 = self.derivative_with_axes(&y2, u, &axes2);
-        let y3 = axpy(y, 0.5 * h, &k2);
+        let y3 = axpy_moving(y, 0.5 * h, &k2);
         let k3 = self.derivative_with_axes(&y3, u, &axes2);
-        let y4 = axpy(y, h, &k3);
+        let y4 = axpy_moving(y, h, &k3);
         trig.advance();
         let axes4 = self.rotor_axes_trig(trig);
         let k4 = self.derivative_with_axes(&y4, u, &axes4);
-        for i in 0..STATE_LEN {
+        for i in 0..CONE_ANGLE {
             y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
         }
         normalize_quaternion(y);
-        // All four stages have the slope θ̇, so RK4's angle update is exactly stage 4's θ + h·θ̇.
-        let a = CONE_ANGLE..CONE_ANGLE + 4;
-        y[a.clone()].copy_from_slice(&y4[a]);
+        // All four stages have the slope θ̇, so RK4's angle update is exactly θ + h·θ̇.
+        for k in 0..4 {
+            y[CONE_ANGLE + k] += h * y[CONE_RATE + k];
+        }
         axes4
     }
 
@@ -652,6 +655,17 @@ fn solve_symmetric3(m: &[f64; 6], b: &Vector3<f64>) -> Vector3<f64> {
 fn axpy(y: &State, a: f64, k: &State) -> State {
     let mut out = *y;
     for i in 0..STATE_LEN {
+        out[i] += a * k[i];
+    }
+    out
+}
+
+/// [`axpy`] over the entries before the cone angles (position, velocity, attitude, body rates); the
+/// rest is copied from `y`.
+#[inline]
+fn axpy_moving(y: &State, a: f64, k: &State) -> State {
+    let mut out = *y;
+    for i in 0..CONE_ANGLE {
         out[i] += a * k[i];
     }
     out
