@@ -113,6 +113,20 @@ struct ArmArrays {
     axis: [[f64; 4]; 3],
 }
 
+/// The per-arm quantities that depend only on the motor rates, as arrays over the four arms; constant
+/// over a control step when both motors are ideal.
+#[derive(Debug, Clone, Copy)]
+struct ArmRates {
+    /// s_i θ̇_i and s_i ϖ_i [rad/s].
+    cone: [f64; 4],
+    rotor: [f64; 4],
+    /// Thrust k_f Ω|Ω| [N] and drag moment k_m Ω|Ω| s_i [N·m] (eq. 21-22, 26).
+    thrust: [f64; 4],
+    drag: [f64; 4],
+    /// The cone's rate relative to the body, s_i θ̇_i Z_Ci, component first.
+    rel: [[f64; 4]; 3],
+}
+
 /// Precomputed model of one vehicle: parameters plus the geometry derived from them.
 #[derive(Debug, Clone)]
 pub struct Model {
@@ -318,9 +332,36 @@ impl Model {
         std::array::from_fn(|k| self.rotor_axis(k, y[CONE_ANGLE + k]))
     }
 
+    /// The motor-rate quantities of each arm at a state.
+    #[inline]
+    fn arm_rates(&self, y: &State) -> ArmRates {
+        let p = &self.params;
+        let g = &self.arm_arrays;
+        let mut r = ArmRates {
+            cone: [0.0; 4],
+            rotor: [0.0; 4],
+            thrust: [0.0; 4],
+            drag: [0.0; 4],
+            rel: [[0.0; 4]; 3],
+        };
+        for k in 0..4 {
+            let s = g.s[k];
+            r.cone[k] = s * y[CONE_RATE + k];
+            r.rotor[k] = s * y[ROTOR_RATE + k];
+            // Spin relative to the body (eq. 26), its thrust (eq. 21) and drag moment (eq. 22).
+            let (_, spin_sq) = self.spin(y[CONE_RATE + k], y[ROTOR_RATE + k]);
+            r.thrust[k] = p.k_f * spin_sq;
+            r.drag[k] = p.k_m * spin_sq * s;
+            for c in 0..3 {
+                r.rel[c][k] = g.axis[c][k] * r.cone[k];
+            }
+        }
+        r
+    }
+
     /// Time derivative of the state under motor commands `u` (already saturated).
     pub fn derivative(&self, y: &State, u: &Inputs) -> State {
-        self.derivative_with_axes(y, u, &self.rotor_axes(y))
+        self.derivative_with_axes(y, u, &self.rotor_axes(y), &self.arm_rates(y))
     }
 
     /// [`Model::derivative`] with the rotor axes of `y` already computed.
@@ -330,7 +371,7 @@ impl Model {
     /// constant J₀ = I_B + Σ I_Ci + 4 I_R,transverse·1. This is the sum of the parts' I·ω (eq. 8-11),
     /// because each cone's inertia maps its own axis to I_C,axial times it.
     #[inline]
-    fn derivative_with_axes(&self, y: &State, u: &Inputs, axes: &[Vector3<f64>; 4]) -> State {
+    fn derivative_with_axes(&self, y: &State, u: &Inputs, axes: &[Vector3<f64>; 4], rates: &ArmRates) -> State {
         let p = &self.params;
         let mut dy = [0.0; STATE_LEN];
         let w = v3(y, RATES);
@@ -351,31 +392,23 @@ impl Model {
         let mut kn = [[0.0f64; 4]; 3];
         let mut zz = [[0.0f64; 4]; 6];
         for k in 0..4 {
-            let s = g.s[k];
             let (zx, zy, zz_) = (axes[k].x, axes[k].y, axes[k].z);
-            let cone_rate = s * y[CONE_RATE + k];
-            let rotor_rate = s * y[ROTOR_RATE + k];
-            // Spin relative to the body (eq. 26); thrust along +Z_Ri at the arm tip (eq. 21, Prop. 2).
-            let spin = y[CONE_RATE + k] * self.cos_phi + y[ROTOR_RATE + k];
-            let spin_sq = spin * spin.abs();
-            let t = p.k_f * spin_sq;
+            let rotor_rate = rates.rotor[k];
+            // Thrust along +Z_Ri at the arm tip (eq. 21, Prop. 2).
+            let t = rates.thrust[k];
             let (fx, fy, fz) = (zx * t, zy * t, zz_ * t);
             f[0][k] = fx;
             f[1][k] = fy;
             f[2][k] = fz;
             // r × thrust, and the drag moment opposing the spin s_i Ω_i about Z_Ri (eq. 22, Prop. 3).
             let (rx, ry, rz) = (g.r[0][k], g.r[1][k], g.r[2][k]);
-            let drag = p.k_m * spin_sq * s;
+            let drag = rates.drag[k];
             mo[0][k] = ry * fz - rz * fy - zx * drag;
             mo[1][k] = rz * fx - rx * fz - zy * drag;
             mo[2][k] = rx * fy - ry * fx - zz_ * drag;
             // Angular velocities relative to the world, in F_B (eq. 8-11): rel = s θ̇ Z_C, and the
             // propeller's ω_P = ω_B + rel + s ϖ Z_R.
-            let (ex, ey, ez) = (
-                g.axis[0][k] * cone_rate,
-                g.axis[1][k] * cone_rate,
-                g.axis[2][k] * cone_rate,
-            );
+            let (ex, ey, ez) = (rates.rel[0][k], rates.rel[1][k], rates.rel[2][k]);
             let (px, py, pz) = (
                 wx + ex + zx * rotor_rate,
                 wy + ey + zy * rotor_rate,
@@ -490,10 +523,10 @@ impl Model {
     #[inline]
     fn rk4_step_from(&self, y: &mut State, u: &Inputs, axes1: [Vector3<f64>; 4]) -> [Vector3<f64>; 4] {
         let h = self.params.dt;
-        let k1 = self.derivative_with_axes(y, u, &axes1);
+        let k1 = self.derivative_with_axes(y, u, &axes1, &self.arm_rates(y));
         let y2 = axpy(y, 0.5 * h, &k1);
         let axes2 = self.rotor_axes(&y2);
-        let k2 = self.derivative_with_axes(&y2, u, &axes2);
+        let k2 = self.derivative_with_axes(&y2, u, &axes2, &self.arm_rates(&y2));
         let y3 = axpy(y, 0.5 * h, &k2);
         // Stages 2 and 3 share their cone angles whenever the cone rates are constant (ideal motors).
         let axes3 = if y3[CONE_ANGLE..CONE_ANGLE + 4] == y2[CONE_ANGLE..CONE_ANGLE + 4] {
@@ -501,10 +534,10 @@ impl Model {
         } else {
             self.rotor_axes(&y3)
         };
-        let k3 = self.derivative_with_axes(&y3, u, &axes3);
+        let k3 = self.derivative_with_axes(&y3, u, &axes3, &self.arm_rates(&y3));
         let y4 = axpy(y, h, &k3);
         let axes4 = self.rotor_axes(&y4);
-        let k4 = self.derivative_with_axes(&y4, u, &axes4);
+        let k4 = self.derivative_with_axes(&y4, u, &axes4, &self.arm_rates(&y4));
         for i in 0..STATE_LEN {
             y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
         }
@@ -520,31 +553,33 @@ impl Model {
         }
     }
 
-    /// RK4 step for constant cone rates (ideal cone motors): the cone angles move linearly, so the
-    /// axes at the half and full step come from `trig` advanced by the angle-addition formulas, and
-    /// stages 2 and 3 share theirs. Returns the rotor axes at the new state.
+    /// RK4 step for ideal motors, whose rates are constant over the step (`rates`): the cone angles
+    /// move linearly, so the axes at the half and full step come from `trig` advanced by the
+    /// angle-addition formulas, and stages 2 and 3 share theirs. Returns the rotor axes at the new
+    /// state.
     #[inline]
     fn rk4_step_constant_cones(
         &self,
         y: &mut State,
         u: &Inputs,
         axes1: &[Vector3<f64>; 4],
+        rates: &ArmRates,
         trig: &mut ConeTrig,
     ) -> [Vector3<f64>; 4] {
         let h = self.params.dt;
         // The derivative reads the cone angles only through the axes, and the motor rates are
         // constant, so the stages need only position, velocity, attitude and body rates.
-        let k1 = self.derivative_with_axes(y, u, axes1);
+        let k1 = self.derivative_with_axes(y, u, axes1, rates);
         let y2 = axpy_moving(y, 0.5 * h, &k1);
         trig.advance();
         let axes2 = self.rotor_axes_trig(trig);
-        let k2 = self.derivative_with_axes(&y2, u, &axes2);
+        let k2 = self.derivative_with_axes(&y2, u, &axes2, rates);
         let y3 = axpy_moving(y, 0.5 * h, &k2);
-        let k3 = self.derivative_with_axes(&y3, u, &axes2);
+        let k3 = self.derivative_with_axes(&y3, u, &axes2, rates);
         let y4 = axpy_moving(y, h, &k3);
         trig.advance();
         let axes4 = self.rotor_axes_trig(trig);
-        let k4 = self.derivative_with_axes(&y4, u, &axes4);
+        let k4 = self.derivative_with_axes(&y4, u, &axes4, rates);
         for i in 0..CONE_ANGLE {
             y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
         }
@@ -565,8 +600,9 @@ impl Model {
     #[inline]
     pub fn step(&self, y: &mut State, u: &Inputs, n: usize) {
         let u = self.apply_commands(y, u);
-        if self.params.cone_motor_tau == 0.0 {
+        if self.params.cone_motor_tau == 0.0 && self.params.rotor_motor_tau == 0.0 {
             let half = 0.5 * self.params.dt;
+            let rates = self.arm_rates(y);
             let mut done = 0;
             while done < n {
                 // Restart the angle-addition walk from the state's angles every TRIG_RESYNC steps, so
@@ -574,7 +610,7 @@ impl Model {
                 let mut trig = ConeTrig::new(y, half);
                 let mut axes = self.rotor_axes_trig(&trig);
                 for _ in 0..TRIG_RESYNC.min(n - done) {
-                    axes = self.rk4_step_constant_cones(y, &u, &axes, &mut trig);
+                    axes = self.rk4_step_constant_cones(y, &u, &axes, &rates, &mut trig);
                 }
                 done += TRIG_RESYNC.min(n - done);
             }

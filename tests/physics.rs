@@ -335,6 +335,34 @@ fn motor_lag_follows_a_first_order_response() {
 }
 
 #[test]
+fn a_lagged_rotor_motor_with_an_ideal_cone_motor_follows_its_own_lag() {
+    // Only the rotor motors lag: the rotor rate follows 1 − e^(−t/τ) while the cone rate is
+    // applied at once.
+    let tau = 0.02;
+    let model = Model::new(Params {
+        rotor_motor_tau: tau,
+        ..Params::default()
+    })
+    .unwrap();
+    let mut y = hover_state();
+    let u = [10.0, 10.0, 10.0, 10.0, 400.0, 400.0, 400.0, 400.0];
+    model.step(&mut y, &u, 20);
+    let expected = 400.0 * (1.0 - (-0.02f64 / tau).exp());
+    assert!(
+        (y[ROTOR_RATE] - expected).abs() < 1e-4,
+        "{} vs {expected}",
+        y[ROTOR_RATE]
+    );
+    assert_eq!(y[CONE_RATE], 10.0);
+    // The cone angle advanced at the applied rate for 20 ms.
+    assert!(
+        (y[CONE_ANGLE] - (HOVER_CONE_ANGLES[0] + 0.2)).abs() < 1e-12,
+        "{}",
+        y[CONE_ANGLE]
+    );
+}
+
+#[test]
 fn invalid_parameters_name_the_field() {
     let cases: [(Params, &str); 5] = [
         (
