@@ -114,8 +114,10 @@ def vector_env_block(num_envs: int, steps: int, threads: int = 1) -> tuple[Calla
 def sync_vector_env_block(num_envs: int, steps: int) -> tuple[Callable[[], None], int]:
     """``steps`` calls of ``SyncVectorEnv.step`` over the same env."""
     venv = gym.make_vec("QuadCone-v0", num_envs=num_envs, vectorization_mode="sync")
-    venv.reset(seed=0)
-    actions = np.zeros((num_envs, 8), dtype=np.float32)
+    venv.reset(seed=0, options={"perturb": False})
+    # The same open-loop hover as the vector env's block: every sub-env steps its physics.
+    action = venv.envs[0].unwrapped.open_loop_action()  # type: ignore[attr-defined]
+    actions = np.stack([action] * num_envs)
 
     def block() -> None:
         for _ in range(steps):
