@@ -28,6 +28,7 @@ import argparse
 import csv
 import math
 import os
+import re
 import sys
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -885,6 +886,35 @@ def run(*, progress: bool = False) -> dict[str, dict[str, Any]]:
     return data
 
 
+_DOC_BLOCK = re.compile(r"(<!-- begin (?P<name>Checks|Fig\. \d+) from figures/results\.md -->\n)(?P<body>.*?)"
+                        r"(?P<end>\n<!-- end (?P=name) -->)", re.S)
+
+
+def results_sections(markdown: str) -> dict[str, str]:
+    """The body of each ``## Checks`` and ``## Fig. NN: ...`` section of a ``results.md``, by name
+    (``"Checks"``, ``"Fig. 10"``, ...)."""
+    sections = {}
+    for part in re.split(r"(?m)^(?=## )", markdown):
+        m = re.match(r"## (Checks|Fig\. \d+)[^\n]*\n", part)
+        if m:
+            sections[m.group(1)] = part[m.end():].strip("\n")
+    return sections
+
+
+def sync_doc(doc: str, markdown: str) -> str:
+    """``doc`` with every block between ``<!-- begin NAME from figures/results.md -->`` and
+    ``<!-- end NAME -->`` replaced by that section of ``markdown`` (a ``results.md``)."""
+    sections = results_sections(markdown)
+
+    def fill(m: re.Match[str]) -> str:
+        name = m.group("name")
+        if name not in sections:
+            raise ValueError(f"the document quotes section {name!r}, which results.md does not have")
+        return m.group(1) + sections[name] + m.group("end")
+
+    return _DOC_BLOCK.sub(fill, doc)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m quadcone_gym.paper --out DIR``: figures, CSV and Markdown table into DIR."""
     parser = argparse.ArgumentParser(prog="python -m quadcone_gym.paper",
@@ -893,7 +923,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--dpi", type=int, default=110, help="PNG resolution (default %(default)s)")
     parser.add_argument("--no-figures", action="store_true", help="write only the CSV and Markdown table")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+    parser.add_argument("--doc", metavar="PATH",
+                        help="also update the blocks of this Markdown file that quote results.md "
+                             "(e.g. docs/paper.md)")
     args = parser.parse_args(None if argv is None else list(argv))
+    if args.doc is not None and not os.path.isfile(args.doc):
+        parser.error(f"--doc {args.doc} is invalid: no such file")
     if args.dpi < 10:
         parser.error(f"--dpi {args.dpi} is invalid: must be >= 10")
     plt = None if args.no_figures else _pyplot()  # fail early, before the sweeps
@@ -911,10 +946,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     elapsed = time.perf_counter() - start
     _write_csv(os.path.join(args.out, CSV_FILE), _rows(data))
     flags = (" --no-figures" if args.no_figures else "") + (f" --dpi {args.dpi}" if args.dpi != 110 else "")
+    flags += f" --doc {args.doc}" if args.doc is not None else ""
     command = f"python -m quadcone_gym.paper --out {args.out}{flags}"
+    markdown = _markdown(data, command, elapsed)
     with open(os.path.join(args.out, MARKDOWN_FILE), "w", encoding="utf-8") as fh:
-        fh.write(_markdown(data, command, elapsed))
+        fh.write(markdown)
     written += [os.path.join(args.out, CSV_FILE), os.path.join(args.out, MARKDOWN_FILE)]
+    if args.doc is not None:
+        with open(args.doc, encoding="utf-8") as fh:
+            doc = fh.read()
+        with open(args.doc, "w", encoding="utf-8") as fh:
+            fh.write(sync_doc(doc, markdown))
+        written.append(args.doc)
     results = checks(data)
     for c in results:
         print(f"{'pass' if c['passed'] else 'FAIL'}  {c['check']}: {c['value']:.3g} (limit {c['limit']:.3g})")

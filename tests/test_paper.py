@@ -184,3 +184,31 @@ def test_command_writes_every_promised_file(tmp_path: Path) -> None:
     assert "**FAIL**" not in md
     for n in range(10, 16):
         assert f"## Fig. {n}" in md
+
+
+def test_doc_blocks_are_rewritten_from_the_fresh_tables(tmp_path: Path) -> None:
+    doc = tmp_path / "page.md"
+    doc.write_text("intro\n<!-- begin Fig. 10 from figures/results.md -->\nstale\n<!-- end Fig. 10 -->\n"
+                   "between\n<!-- begin Checks from figures/results.md -->\nold\n<!-- end Checks -->\nend\n",
+                   encoding="utf-8")
+    assert paper.main(["--out", str(tmp_path / "out"), "--no-figures", "--no-progress", "--doc", str(doc)]) == 0
+    sections = paper.results_sections((tmp_path / "out" / paper.MARKDOWN_FILE).read_text(encoding="utf-8"))
+    text = doc.read_text(encoding="utf-8")
+    assert "stale" not in text and "old" not in text
+    assert text.startswith("intro\n") and "\nbetween\n" in text and text.endswith("end\n")
+    assert sections["Fig. 10"] in text and sections["Checks"] in text
+    assert "| φ [rad] | ϖ₁ = ϖ₃ [rad/s]" in sections["Fig. 10"]
+
+
+def test_a_doc_block_naming_a_missing_section_is_an_error() -> None:
+    with pytest.raises(ValueError, match="Fig. 99"):
+        paper.sync_doc("<!-- begin Fig. 99 from figures/results.md -->\nx\n<!-- end Fig. 99 -->", "## Checks\n")
+
+
+def test_the_paper_page_quotes_the_committed_tables() -> None:
+    root = Path(__file__).resolve().parent.parent
+    page = (root / "docs" / "paper.md").read_text(encoding="utf-8")
+    results = (root / "docs" / "figures" / "results.md").read_text(encoding="utf-8")
+    assert page.count("from figures/results.md -->") == len(paper.results_sections(results)) == 7
+    fix = "python -m quadcone_gym.paper --out docs/figures --doc docs/paper.md"
+    assert paper.sync_doc(page, results) == page, f"docs/paper.md is out of date: run {fix}"
