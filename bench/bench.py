@@ -5,6 +5,9 @@
     python bench/bench.py --skip-ppo      # without the stable-baselines3 PPO measurement
     python bench/bench.py --memory        # 10^6 vector-env steps, resident memory before and after
 
+A full run (the default --out) also refills the blocks of README.md and docs/benchmarks.md that quote
+bench/results.md.
+
 Every figure is the median over repeated blocks; the machines this runs on are shared and noisy, so the
 ratios (to a baseline timed in the same run) are what to compare, not the absolute times.
 """
@@ -24,6 +27,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from quote import refill
 
 import quadcone_gym  # noqa: F401  (registers QuadCone-v0)
 from quadcone_gym import QuadConeVectorEnv
@@ -72,7 +76,7 @@ class NullEnv(gym.Env[np.ndarray, np.ndarray]):
     observation_space = gym.spaces.Box(-1.0, 1.0, (35,), np.float32)
     action_space = gym.spaces.Box(-1.0, 1.0, (8,), np.float32)
 
-    def __init__(self) -> None:
+    def __init__(self, **kwargs: Any) -> None:
         self._obs = np.zeros(35, dtype=np.float32)
         self._info: dict[str, Any] = {}
 
@@ -84,7 +88,23 @@ class NullEnv(gym.Env[np.ndarray, np.ndarray]):
         return self._obs, 0.0, False, False, self._info
 
 
+class FreshNullEnv(NullEnv):
+    """`NullEnv` returning new outputs of QuadCone-v0's shape on every step, as Gymnasium asks: a copy of
+    the observation and an info dict with the same entries (two arrays, four scalars, the reward terms)."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__()
+        self._applied = np.zeros(8)
+
+    def step(self, action: Any) -> Any:
+        info = {"applied_rates": self._applied.copy(), "rotor_failed": False, "fault_time": -1.0,
+                "diverged": False, "distance": 0.0, "time": 0.0,
+                "reward_terms": {"alive": 1.0, "position": 0.0, "velocity": 0.0, "body_rate": 0.0, "tilt": 0.0}}
+        return self._obs.copy(), 0.0, False, False, info
+
+
 gym.register("BenchNull-v0", entry_point=NullEnv, max_episode_steps=1000)
+gym.register("BenchFreshNull-v0", entry_point=FreshNullEnv, max_episode_steps=1000)
 # The null env returns the same objects on every call on purpose (it is a floor, not an env to use).
 warnings.filterwarnings("ignore", message=".*share an object.*")
 
@@ -233,16 +253,20 @@ def main(argv: list[str] | None = None) -> None:
     single = paired({"cartpole": single_env_block("CartPole-v1", 2000),
                      "quadcone": single_env_block("QuadCone-v0", 2000),
                      "null": single_env_block("BenchNull-v0", 2000),
+                     "fresh_null": single_env_block("BenchFreshNull-v0", 2000),
                      "rust": rust_only_block(1, 2000)}, 2 * repeats + 1)
     cart, quad, null, rust1 = single["cartpole"], single["quadcone"], single["null"], single["rust"]
+    fresh = single["fresh_null"]
     res["single"] = {"cartpole_us": cart * 1e6, "quadcone_us": quad * 1e6, "rust_only_us": rust1 * 1e6,
-                     "null_env_us": null * 1e6}
+                     "null_env_us": null * 1e6, "fresh_null_env_us": fresh * 1e6}
     rows += [
         ("single env step", "QuadCone-v0 / CartPole-v1", quad / cart, f"{quad * 1e6:.2f} µs / {cart * 1e6:.2f} µs"),
         ("Python overhead", "QuadCone-v0 step / Rust-only step", quad / rust1,
          f"{quad * 1e6:.2f} µs / {rust1 * 1e6:.2f} µs"),
         ("Python overhead", "of which gymnasium.make's wrappers and the loop (null env)", null / (quad - rust1),
          f"{null * 1e6:.2f} µs of {(quad - rust1) * 1e6:.2f} µs"),
+        ("Python overhead", "null env returning fresh outputs of this shape / QuadCone-v0's overhead",
+         fresh / (quad - rust1), f"{fresh * 1e6:.2f} µs / {(quad - rust1) * 1e6:.2f} µs"),
     ]
 
     res["vector"] = {}
@@ -269,7 +293,9 @@ def main(argv: list[str] | None = None) -> None:
             rows.append((f"vector env, N = {n}", "SyncVectorEnv / vector env on 2 threads (speed-up)",
                          t["sync"] / vec2, f"{t['sync'] / n * 1e6:.3f} / {vec2 / n * 1e6:.3f} µs"))
         res["vector"][str(n)] = entry
-    t = paired({"one": rust_only_block(4096, 10, threads=1), "two": rust_only_block(4096, 10, threads=2)}, repeats)
+    # The thread pair is the most sensitive to other load on the machine: twice the blocks.
+    t = paired({"one": rust_only_block(4096, 10, threads=1), "two": rust_only_block(4096, 10, threads=2)},
+               2 * repeats + 1)
     t1, t2 = t["one"], t["two"]
     res["threads_4096"] = {"one_thread_ms": t1 * 1e3, "two_threads_ms": t2 * 1e3}
     rows.append(("Rust batch, N = 4096", "1 thread / 2 threads (speed-up)", t1 / t2,
@@ -301,6 +327,9 @@ def main(argv: list[str] | None = None) -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "results.json").write_text(json.dumps(res, indent=2) + "\n")
     (args.out / "results.md").write_text(table + "\n")
+    if args.out == HERE and not args.quick and not args.skip_ppo:
+        for doc in ("README.md", "docs/benchmarks.md"):
+            refill(HERE.parent / doc, "bench/results.md", table)
 
 
 def targets(res: dict[str, Any]) -> list[dict[str, Any]]:
@@ -324,7 +353,8 @@ def targets(res: dict[str, Any]) -> list[dict[str, Any]]:
 def requirements(res: dict[str, Any]) -> list[str]:
     """What the missed targets would need, from this run's own measurements."""
     single, vec = res["single"], res["vector"]["1024"]
-    cart, quad, rust, null = (single[k] for k in ("cartpole_us", "quadcone_us", "rust_only_us", "null_env_us"))
+    cart, quad, rust, null, fresh = (single[k] for k in ("cartpole_us", "quadcone_us", "rust_only_us", "null_env_us",
+                                                         "fresh_null_env_us"))
     over = quad - rust
     # Step = p + o (physics p, per-step Python cost o). Both single-env targets: p + o <= 0.5 C and
     # o <= 0.3 p, so o <= 0.3 (0.5 C - o), i.e. o <= 0.15 C / 1.3.
@@ -338,7 +368,9 @@ def requirements(res: dict[str, Any]) -> list[str]:
     return [
         f"- Single env: the step costs {rust:.2f} µs of Rust and {over:.2f} µs of Python per step, "
         f"{null:.2f} µs of which is gymnasium.make's wrapper chain and the loop around a null env. "
-        f"Both single-env targets together need the Python part <= 0.15 x CartPole / 1.3 = {joint:.2f} µs.",
+        f"Both single-env targets together need the Python part <= 0.15 x CartPole / 1.3 = {joint:.2f} µs; "
+        f"a null env that only returns fresh outputs of QuadCone-v0's shape (observation copy, info dict) "
+        f"already takes {fresh:.2f} µs.",
         f"- SyncVectorEnv runs each sub-env's physics too: {vec['sync_us_per_env']:.2f} µs per env, "
         f"{sync_over:.2f} µs above the Rust cost. With the measured {threads:.2f}x thread speed-up, 30x "
         f"needs the physics of one control step <= {sync_over:.2f} x {threads:.2f} / (30 - {threads:.2f}) "

@@ -18,3 +18,14 @@ def test_readme_python_examples_run() -> None:
     namespace: dict = {}
     exec(compile("\n".join(blocks), str(README), "exec"), namespace)  # noqa: S102
     assert namespace["info"]["applied_rates"][4:].tolist() == [0.0] * 4
+
+
+@pytest.mark.parametrize("doc", ["README.md", "docs/benchmarks.md"])
+@pytest.mark.parametrize("source", ["bench/results.md", "bench/criterion.md"])
+def test_docs_quote_the_committed_benchmark_tables(doc: str, source: str) -> None:
+    # bench/bench.py and bench/criterion_table.py refill these blocks; a hand edit or a stale copy fails.
+    text = (README.parent / doc).read_text(encoding="utf-8")
+    block = re.search(rf"<!-- begin {re.escape(source)} -->\n(.*?)\n<!-- end {re.escape(source)} -->", text, re.S)
+    assert block, f"{doc} has no block quoting {source}"
+    generated = (README.parent / source).read_text(encoding="utf-8").strip("\n")
+    assert block.group(1) == generated, f"{doc}'s copy of {source} is stale: rerun the script that writes it"
