@@ -117,8 +117,7 @@ struct ArmArrays {
 /// over a control step when both motors are ideal.
 #[derive(Debug, Clone, Copy)]
 struct ArmRates {
-    /// s_i θ̇_i and s_i ϖ_i [rad/s].
-    cone: [f64; 4],
+    /// s_i ϖ_i [rad/s].
     rotor: [f64; 4],
     /// Thrust k_f Ω|Ω| [N] and drag moment k_m Ω|Ω| s_i [N·m] (eq. 21-22, 26).
     thrust: [f64; 4],
@@ -338,7 +337,6 @@ impl Model {
         let p = &self.params;
         let g = &self.arm_arrays;
         let mut r = ArmRates {
-            cone: [0.0; 4],
             rotor: [0.0; 4],
             thrust: [0.0; 4],
             drag: [0.0; 4],
@@ -346,14 +344,14 @@ impl Model {
         };
         for k in 0..4 {
             let s = g.s[k];
-            r.cone[k] = s * y[CONE_RATE + k];
+            let cone = s * y[CONE_RATE + k];
             r.rotor[k] = s * y[ROTOR_RATE + k];
             // Spin relative to the body (eq. 26), its thrust (eq. 21) and drag moment (eq. 22).
             let (_, spin_sq) = self.spin(y[CONE_RATE + k], y[ROTOR_RATE + k]);
             r.thrust[k] = p.k_f * spin_sq;
             r.drag[k] = p.k_m * spin_sq * s;
             for c in 0..3 {
-                r.rel[c][k] = g.axis[c][k] * r.cone[k];
+                r.rel[c][k] = g.axis[c][k] * cone;
             }
         }
         r

@@ -143,10 +143,6 @@ fn zero_inputs_fall_freely_with_attitude_unchanged() {
     assert!(attitude(&y).angle_to(&q0) < 1e-12);
 }
 
-fn random_free_vehicle(rng: &mut StdRng, dt: f64) -> (Model, State, [f64; 8]) {
-    random_free_vehicle_with_lag(rng, dt, 0.0)
-}
-
 /// A vehicle without thrust or drag (no external moment) whose motors, with time constant `tau`
 /// (0: ideal), are driven to random rates.
 fn random_free_vehicle_with_lag(rng: &mut StdRng, dt: f64, tau: f64) -> (Model, State, [f64; 8]) {
@@ -188,11 +184,12 @@ fn momentum_drift(model: &Model, mut y: State, u: &[f64; 8]) -> f64 {
     worst / h0.norm()
 }
 
-#[test]
-fn angular_momentum_is_conserved_to_fourth_order() {
-    let mut rng = StdRng::seed_from_u64(7);
-    for trial in 0..5 {
-        let (model, y, u) = random_free_vehicle(&mut rng, 1e-3);
+/// Over `trials` random free vehicles with motor time constant `tau`: the relative drift of the total
+/// angular momentum over 1 s stays below 1e-6 at dt = 1 ms and falls by 2⁴ = 16 (12-20) when dt halves.
+fn assert_momentum_conserved_to_fourth_order(seed: u64, trials: usize, tau: f64) {
+    let mut rng = StdRng::seed_from_u64(seed);
+    for trial in 0..trials {
+        let (model, y, u) = random_free_vehicle_with_lag(&mut rng, 1e-3, tau);
         let coarse = momentum_drift(&model, y, &u);
         let fine_model = Model::new(Params {
             dt: 5e-4,
@@ -200,9 +197,9 @@ fn angular_momentum_is_conserved_to_fourth_order() {
         })
         .unwrap();
         let fine = momentum_drift(&fine_model, y, &u);
-        assert!(coarse < 1e-6, "trial {trial}: relative drift {coarse} at dt = 1 ms");
         let ratio = coarse / fine;
-        println!("trial {trial}: drift {coarse:.3e} at 1 ms, {fine:.3e} at 0.5 ms, ratio {ratio:.2}");
+        println!("tau {tau}, trial {trial}: drift {coarse:.3e} at 1 ms, {fine:.3e} at 0.5 ms, ratio {ratio:.2}");
+        assert!(coarse < 1e-6, "trial {trial}: relative drift {coarse} at dt = 1 ms");
         assert!(
             (12.0..20.0).contains(&ratio),
             "trial {trial}: drift ratio {ratio} (coarse {coarse}, fine {fine})"
@@ -211,27 +208,15 @@ fn angular_momentum_is_conserved_to_fourth_order() {
 }
 
 #[test]
+fn angular_momentum_is_conserved_to_fourth_order() {
+    assert_momentum_conserved_to_fourth_order(7, 5, 0.0);
+}
+
+#[test]
 fn angular_momentum_is_conserved_while_lagged_motors_spin_up() {
     // The motor torques are internal: while the cone and rotor motors accelerate (eq. 12-13's
     // θ̈ and ϖ̇ terms), the total angular momentum stays constant, to RK4's order.
-    let mut rng = StdRng::seed_from_u64(11);
-    for trial in 0..3 {
-        let (model, y, u) = random_free_vehicle_with_lag(&mut rng, 1e-3, 0.05);
-        let coarse = momentum_drift(&model, y, &u);
-        let fine_model = Model::new(Params {
-            dt: 5e-4,
-            ..*model.params()
-        })
-        .unwrap();
-        let fine = momentum_drift(&fine_model, y, &u);
-        let ratio = coarse / fine;
-        println!("lagged trial {trial}: drift {coarse:.3e} at 1 ms, {fine:.3e} at 0.5 ms, ratio {ratio:.2}");
-        assert!(coarse < 1e-6, "trial {trial}: relative drift {coarse} at dt = 1 ms");
-        assert!(
-            (12.0..20.0).contains(&ratio),
-            "trial {trial}: drift ratio {ratio} (coarse {coarse}, fine {fine})"
-        );
-    }
+    assert_momentum_conserved_to_fourth_order(11, 3, 0.05);
 }
 
 #[test]
