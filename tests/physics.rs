@@ -6,7 +6,9 @@ use nalgebra::{UnitQuaternion, Vector3};
 use quadcone_gym::analysis::{
     fault_hover_cone_rate, fault_hover_oscillation_amplitude, hover_inputs, HOVER_CONE_ANGLES,
 };
-use quadcone_gym::model::{attitude, euler_angles, rest_state, CONE_ANGLE, CONE_RATE, POS, QUAT, RATES, ROTOR_RATE};
+use quadcone_gym::model::{
+    attitude, euler_angles, rest_state, CONE_ANGLE, CONE_RATE, POS, QUAT, RATES, ROTOR_RATE, STATE_LEN, VEL,
+};
 use quadcone_gym::{Batch, Model, Params, State};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -217,6 +219,51 @@ fn angular_momentum_is_conserved_while_lagged_motors_spin_up() {
     // The motor torques are internal: while the cone and rotor motors accelerate (eq. 12-13's
     // θ̈ and ϖ̇ terms), the total angular momentum stays constant, to RK4's order.
     assert_momentum_conserved_to_fourth_order(11, 3, 0.05);
+}
+
+#[test]
+fn ideal_motor_stepping_matches_plain_rk4_steps() {
+    // Model::step takes a shorter road for ideal motors (sin/cos of the cone angles by angle addition,
+    // stages that carry only the moving states). Over one control step from random states at cone rates
+    // up to the limit it must agree with plain RK4 steps of the full state (Model::rk4_step, sin/cos at
+    // every stage) to rounding. (Over long free flights both diverge alike from any rounding: the
+    // random thrusts tumble the vehicle chaotically, so the comparison is per step.)
+    let model = Model::new(Params::default()).unwrap();
+    let mut rng = StdRng::seed_from_u64(5);
+    let p = *model.params();
+    let mut worst: f64 = 0.0;
+    for _ in 0..500 {
+        let mut y = rest_state();
+        for k in 0..3 {
+            y[VEL + k] = rng.random_range(-5.0..5.0);
+            y[RATES + k] = rng.random_range(-20.0..20.0);
+        }
+        let q = UnitQuaternion::from_euler_angles(
+            rng.random_range(-PI..PI),
+            rng.random_range(-1.5..1.5),
+            rng.random_range(-PI..PI),
+        );
+        y[QUAT..QUAT + 4].copy_from_slice(&[q.w, q.i, q.j, q.k]);
+        for k in 0..4 {
+            y[CONE_ANGLE + k] = rng.random_range(-50.0..50.0);
+        }
+        let mut u = [0.0; 8];
+        for k in 0..4 {
+            u[k] = rng.random_range(-p.cone_rate_max..p.cone_rate_max);
+            u[4 + k] = rng.random_range(0.0..p.rotor_rate_max);
+        }
+        let mut plain = y;
+        let applied = model.apply_commands(&mut plain, &u);
+        model.step(&mut y, &u, 10);
+        for _ in 0..10 {
+            model.rk4_step(&mut plain, &applied);
+        }
+        for i in 0..STATE_LEN {
+            worst = worst.max((y[i] - plain[i]).abs() / (1.0 + plain[i].abs()));
+        }
+    }
+    println!("largest relative difference after one control step: {worst:.2e}");
+    assert!(worst < 1e-12, "{worst}");
 }
 
 #[test]
