@@ -318,7 +318,7 @@ def main(argv: list[str] | None = None) -> None:
     lines = [f"Machine: {res['machine']}. Medians of {repeats} blocks; `python bench/bench.py`.", "",
              "| what | measure | value | detail |", "|---|---|---|---|"]
     lines += [f"| {w} | {m} | {v:.3g} | {d} |" for w, m, v, d in rows]
-    lines += ["", "| target (issue #7) | required | measured | |", "|---|---|---|---|"]
+    lines += ["", "| speed target | required | measured | |", "|---|---|---|---|"]
     lines += [f"| {t['target']} | {t['required']} | {t['measured']:.3g} | {'met' if t['met'] else 'missed'} |"
               for t in res["targets"]]
     lines += ["", *requirements(res)]
@@ -333,7 +333,7 @@ def main(argv: list[str] | None = None) -> None:
 
 
 def targets(res: dict[str, Any]) -> list[dict[str, Any]]:
-    """The issue's targets against this run's measurements."""
+    """The project's speed targets against this run's measurements."""
     single, vec = res["single"], res["vector"]["1024"]
     out = [
         ("single env step / CartPole-v1", "<= 0.5", single["quadcone_us"] / single["cartpole_us"], 0.5, "le"),
