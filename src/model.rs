@@ -685,24 +685,26 @@ fn solve_symmetric3(m: &[f64; 6], b: &Vector3<f64>) -> Vector3<f64> {
     )
 }
 
+/// y + a·k over the first `n` entries of the state; the rest is copied from `y`.
 #[inline]
-fn axpy(y: &State, a: f64, k: &State) -> State {
+fn axpy_first(y: &State, a: f64, k: &State, n: usize) -> State {
     let mut out = *y;
-    for i in 0..STATE_LEN {
+    for i in 0..n {
         out[i] += a * k[i];
     }
     out
 }
 
-/// [`axpy`] over the entries before the cone angles (position, velocity, attitude, body rates); the
-/// rest is copied from `y`.
+/// y + a·k.
+#[inline]
+fn axpy(y: &State, a: f64, k: &State) -> State {
+    axpy_first(y, a, k, STATE_LEN)
+}
+
+/// y + a·k over position, velocity, attitude and body rates (the entries before the cone angles).
 #[inline]
 fn axpy_moving(y: &State, a: f64, k: &State) -> State {
-    let mut out = *y;
-    for i in 0..CONE_ANGLE {
-        out[i] += a * k[i];
-    }
-    out
+    axpy_first(y, a, k, CONE_ANGLE)
 }
 
 /// Renormalises the attitude quaternion in place (scaled first, so huge components do not overflow).

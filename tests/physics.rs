@@ -343,6 +343,18 @@ fn batched_and_single_stepping_agree_bitwise_for_any_thread_count() {
     }
 }
 
+/// After 20 ms toward a 400 rad/s command from rest, a rotor motor with time constant τ is at
+/// 400·(1 − e^(−0.02/τ)); returns that rate.
+fn assert_rotor_rate_after_20_ms(y: &State, tau: f64) -> f64 {
+    let expected = 400.0 * (1.0 - (-0.02f64 / tau).exp());
+    assert!(
+        (y[ROTOR_RATE] - expected).abs() < 1e-4,
+        "{} vs {expected}",
+        y[ROTOR_RATE]
+    );
+    expected
+}
+
 #[test]
 fn motor_lag_follows_a_first_order_response() {
     let tau = 0.02;
@@ -357,12 +369,7 @@ fn motor_lag_follows_a_first_order_response() {
     for _ in 0..20 {
         model.step(&mut y, &u, 1);
     }
-    let expected = 400.0 * (1.0 - (-0.02f64 / tau).exp());
-    assert!(
-        (y[ROTOR_RATE] - expected).abs() < 1e-4,
-        "{} vs {expected}",
-        y[ROTOR_RATE]
-    );
+    let expected = assert_rotor_rate_after_20_ms(&y, tau);
     assert!((y[CONE_RATE] - expected / 40.0).abs() < 1e-5);
 }
 
@@ -379,12 +386,7 @@ fn a_lagged_rotor_motor_with_an_ideal_cone_motor_follows_its_own_lag() {
     let mut y = hover_state();
     let u = [10.0, 10.0, 10.0, 10.0, 400.0, 400.0, 400.0, 400.0];
     model.step(&mut y, &u, 20);
-    let expected = 400.0 * (1.0 - (-0.02f64 / tau).exp());
-    assert!(
-        (y[ROTOR_RATE] - expected).abs() < 1e-4,
-        "{} vs {expected}",
-        y[ROTOR_RATE]
-    );
+    assert_rotor_rate_after_20_ms(&y, tau);
     assert_eq!(y[CONE_RATE], 10.0);
     // The cone angle advanced at the applied rate for 20 ms.
     assert!(
