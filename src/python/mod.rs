@@ -3,6 +3,7 @@
 //! Thin glue only: argument conversion and checks, errors mapped to `ValueError`/`TypeError` naming
 //! the argument, the GIL released around every batched step. The physics lives in the parent crate.
 
+use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyIndexError, PyTypeError, PyValueError};
 use pyo3::intern;
@@ -11,9 +12,9 @@ use pyo3::types::{PyDict, PyString};
 
 use crate::analysis;
 use crate::env::{self, Autoreset, EnvConfig, EnvCore, Mode, ACT_LEN, N_TERMS, OBS_LEN};
-use crate::model::{self, normalize_quaternion, State, N_INPUTS, QUAT, STATE_LEN};
+use crate::model::{self, normalize_quaternion, Inputs, State, N_INPUTS, QUAT, STATE_LEN};
 use crate::params::{self, Error, Params};
-use crate::Batch;
+use crate::{Batch, Model};
 
 impl From<Error> for PyErr {
     fn from(e: Error) -> PyErr {
@@ -214,22 +215,12 @@ impl Simulator {
 
     /// World-frame linear acceleration at the current states and last inputs, shape (N, 3).
     fn acceleration<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        let m = self.batch.model();
-        let it = self.batch.states().iter().zip(self.batch.inputs()).map(|(y, u)| {
-            let a = m.linear_acceleration(y, u);
-            [a.x, a.y, a.z]
-        });
-        rows(py, it, self.batch.len())
+        self.vector_rows(py, |m, y, u| m.linear_acceleration(y, u))
     }
 
     /// Body angular acceleration at the current states and last inputs, shape (N, 3).
     fn angular_acceleration<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        let m = self.batch.model();
-        let it = self.batch.states().iter().zip(self.batch.inputs()).map(|(y, u)| {
-            let a = m.angular_acceleration(y, u);
-            [a.x, a.y, a.z]
-        });
-        rows(py, it, self.batch.len())
+        self.vector_rows(py, |m, y, u| m.angular_acceleration(y, u))
     }
 
     /// Roll, pitch, yaw of eq. 17-18, shape (N, 3).
@@ -243,10 +234,21 @@ impl Simulator {
 
     /// Total angular momentum (body + cones + rotors) in the world frame, shape (N, 3).
     fn angular_momentum<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        self.vector_rows(py, |m, y, _| m.angular_momentum_world(y))
+    }
+}
+
+impl Simulator {
+    /// One 3-vector per vehicle from its state and last inputs, as an (N, 3) array.
+    fn vector_rows<'py>(
+        &self,
+        py: Python<'py>,
+        f: impl Fn(&Model, &State, &Inputs) -> Vector3<f64>,
+    ) -> Bound<'py, PyArray2<f64>> {
         let m = self.batch.model();
-        let it = self.batch.states().iter().map(|y| {
-            let h = m.angular_momentum_world(y);
-            [h.x, h.y, h.z]
+        let it = self.batch.states().iter().zip(self.batch.inputs()).map(|(y, u)| {
+            let v = f(m, y, u);
+            [v.x, v.y, v.z]
         });
         rows(py, it, self.batch.len())
     }
