@@ -252,6 +252,98 @@ def test_vector_env_matches_single_envs_bitwise(mode: str) -> None:
         venv.close()
 
 
+THREAD_ENVS = 192  # above the Rust core's parallel threshold (64 envs per call), uneven chunks on 3 threads
+THREAD_STEPS = 60
+# short episodes, faults at 0.05-0.15 s, a termination distance that random actions reach in some episodes
+THREAD_KWARGS = {"mode": "fault_injection", "fault_window": (0.05, 0.15), "max_episode_steps": 20,
+                 "terminate_distance": 0.15}
+
+
+def flat_arrays(tree: object, prefix: str = "") -> dict[str, np.ndarray]:
+    """The arrays of a (nested) info dict or list of dicts by path, for bitwise comparison."""
+    out: dict[str, np.ndarray] = {}
+    if isinstance(tree, dict):
+        for k in sorted(tree):
+            out.update(flat_arrays(tree[k], f"{prefix}/{k}"))
+    elif isinstance(tree, (list, tuple)) or (isinstance(tree, np.ndarray) and tree.dtype == object):
+        for i, v in enumerate(tree):
+            out.update(flat_arrays(v, f"{prefix}[{i}]"))
+    else:
+        out[prefix] = np.asarray(tree)
+    return out
+
+
+def assert_bitwise_equal(a: dict[str, np.ndarray], b: dict[str, np.ndarray], what: str) -> None:
+    assert a.keys() == b.keys(), what
+    for k in a:
+        assert a[k].dtype == b[k].dtype and a[k].shape == b[k].shape, f"{what}: {k}"
+        if a[k].tobytes() != b[k].tobytes():
+            x, y = a[k].reshape(-1), b[k].reshape(-1)
+            bad = [i for i in range(x.size) if x[i:i + 1].tobytes() != y[i:i + 1].tobytes()][:5]
+            pytest.fail(f"{what}: {k} differs at flat index {bad}: {x[bad].tolist()} != {y[bad].tolist()}")
+
+
+def threaded_vector_run(threads: int) -> tuple[list[dict[str, np.ndarray]], tuple[int, int, int]]:
+    """Every output of a native vector env run with random actions; the numbers of terminated and of
+    truncated episodes and of rotor failures seen."""
+    venv = gym.make_vec("QuadCone-v0", num_envs=THREAD_ENVS, vectorization_mode="vector_entry_point",
+                        num_threads=threads, **THREAD_KWARGS)
+    rng = np.random.default_rng(21)
+    obs, info = venv.reset(seed=300)
+    records = [flat_arrays({"obs": obs, "info": info})]
+    failed = np.zeros(THREAD_ENVS, dtype=bool)
+    terminated = truncated = faults = 0
+    for _ in range(THREAD_STEPS):
+        obs, rew, te, tr, info = venv.step(rng.uniform(-1, 1, (THREAD_ENVS, 8)).astype(np.float32))
+        records.append(flat_arrays({"obs": obs, "reward": rew, "terminated": te, "truncated": tr, "info": info}))
+        faults += int(np.sum(info["rotor_failed"] & ~failed))
+        failed = info["rotor_failed"]
+        terminated += int(np.sum(te))
+        truncated += int(np.sum(tr))
+    venv.close()
+    return records, (terminated, truncated, faults)
+
+
+def test_vector_env_is_bitwise_independent_of_the_thread_count() -> None:
+    reference, counts = threaded_vector_run(1)
+    terminated, truncated, faults = counts
+    # 60 steps of episodes of at most 20: every sub-env finished and was autoreset at least twice, some
+    # by termination, some by the time limit, and its rotors failed (at 0.05-0.15 s) in most episodes
+    assert terminated > THREAD_ENVS // 2 and truncated > THREAD_ENVS, counts
+    assert terminated + truncated >= 2 * THREAD_ENVS and faults >= 2 * THREAD_ENVS, counts
+    for threads in (2, 3):
+        records, other = threaded_vector_run(threads)
+        assert other == counts
+        assert len(records) == len(reference)
+        for k, (a, b) in enumerate(zip(reference, records, strict=True)):
+            assert_bitwise_equal(a, b, f"{threads} threads, step {k}")
+
+
+def test_sb3_vec_env_is_bitwise_independent_of_the_thread_count() -> None:
+    from quadcone_gym.sb3 import QuadConeSB3VecEnv
+
+    def run(threads: int) -> tuple[list[dict[str, np.ndarray]], int]:
+        venv = QuadConeSB3VecEnv(THREAD_ENVS, num_threads=threads, **THREAD_KWARGS)
+        venv.seed(300)
+        rng = np.random.default_rng(22)
+        records = [flat_arrays({"obs": venv.reset()})]
+        episodes = 0
+        for _ in range(THREAD_STEPS):
+            obs, rew, done, infos = venv.step(rng.uniform(-1, 1, (THREAD_ENVS, 8)).astype(np.float32))
+            records.append(flat_arrays({"obs": obs, "reward": rew, "done": done, "infos": infos}))
+            episodes += int(np.sum(done))
+        return records, episodes
+
+    reference, episodes = run(1)
+    assert episodes >= 2 * THREAD_ENVS, episodes
+    assert sum(k.endswith("terminal_observation") for r in reference for k in r) == episodes
+    for threads in (2, 3):
+        records, ep = run(threads)
+        assert ep == episodes
+        for k, (a, b) in enumerate(zip(reference, records, strict=True)):
+            assert_bitwise_equal(a, b, f"SB3 VecEnv, {threads} threads, step {k}")
+
+
 def test_vector_env_next_step_autoreset() -> None:
     venv = QuadConeVectorEnv(3, max_episode_steps=5)
     assert venv.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
