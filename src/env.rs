@@ -117,6 +117,22 @@ impl EnvConfig {
         terminate_distance: f64,
         allow_reverse_cone: bool,
     ) -> Result<Self, Error> {
+        // The vehicle first, so that a bad mass or k_f is named itself, not as the NaN limits it
+        // would derive.
+        Params {
+            cone_rate_max: if params.cone_rate_max == 0.0 {
+                1.0
+            } else {
+                params.cone_rate_max
+            },
+            rotor_rate_max: if params.rotor_rate_max == 0.0 {
+                1.0
+            } else {
+                params.rotor_rate_max
+            },
+            ..params
+        }
+        .validate()?;
         if params.cone_rate_max == 0.0 {
             params.cone_rate_max = 2.0 * fault_hover_cone_rate(&params);
         }
