@@ -2,9 +2,9 @@
 //! or reported, unit quaternions, applied inputs inside eq. 37.
 
 use proptest::prelude::*;
-use quadcone_gym::analysis::{clip_admissible, is_admissible};
-use quadcone_gym::env::{Autoreset, EnvConfig, EnvCore, Mode, ACT_LEN};
-use quadcone_gym::model::{is_finite, rest_state, QUAT, STATE_LEN};
+use quadcone_gym::analysis::clip_admissible;
+use quadcone_gym::env::{Autoreset, EnvConfig, EnvCore, Mode, ACT_LEN, DIVERGENCE_BOUND};
+use quadcone_gym::model::{is_finite, CONE_RATE, QUAT, RATES, ROTOR_RATE, STATE_LEN};
 use quadcone_gym::{Model, Params};
 
 fn any_state() -> impl Strategy<Value = [f64; STATE_LEN]> {
@@ -44,10 +44,17 @@ proptest! {
             let n: f64 = y[QUAT..QUAT + 4].iter().map(|v| v * v).sum::<f64>().sqrt();
             prop_assert!((n - 1.0).abs() < 1e-12, "quaternion norm {}", n);
         }
-        let applied = model.saturate(&u);
+        // Ideal motors run at the command saturated to the motor ranges of eq. 2: |θ̇| ≤ 2000 and
+        // 0 ≤ ϖ ≤ 2000 rad/s (the default limits), the command itself where it lies inside.
         for k in 0..4 {
-            prop_assert!(applied[k].abs() <= model.params().cone_rate_max);
-            prop_assert!(applied[4 + k] >= 0.0 && applied[4 + k] <= model.params().rotor_rate_max);
+            let (c, w) = (y[CONE_RATE + k], y[ROTOR_RATE + k]);
+            prop_assert!(c.abs() <= 2000.0 && (0.0..=2000.0).contains(&w), "applied {} {}", c, w);
+            if u[k].abs() <= 2000.0 {
+                prop_assert_eq!(c, u[k]);
+            }
+            if (0.0..=2000.0).contains(&u[4 + k]) {
+                prop_assert_eq!(w, u[4 + k]);
+            }
         }
     }
 
@@ -56,9 +63,16 @@ proptest! {
         c in -1e5f64..1e5, w in -1e5f64..1e5, failed: bool, reverse: bool,
     ) {
         let (cc, ww) = clip_admissible(c, w, failed, reverse);
-        prop_assert!(is_admissible(cc, ww, failed, reverse));
+        // Eq. 37 written out: ϖ ≥ 10|θ̇| while the rotor works; ϖ = 0 (and θ̇ ≥ 0 by Fig. 15) after.
+        if failed {
+            prop_assert_eq!(ww, 0.0);
+            prop_assert!(reverse || cc >= 0.0);
+        } else {
+            prop_assert!(ww >= 10.0 * cc.abs(), "({}, {}) -> ({}, {})", c, w, cc, ww);
+        }
         prop_assert_eq!(clip_admissible(cc, ww, failed, reverse), (cc, ww));
-        if is_admissible(c, w, failed, reverse) {
+        let inside = if failed { w == 0.0 && (reverse || c >= 0.0) } else { w >= 10.0 * c.abs() };
+        if inside {
             prop_assert_eq!((cc, ww), (c, w));
         }
     }
@@ -82,7 +96,18 @@ proptest! {
             prop_assert!(s.out.reward.is_finite());
             prop_assert!(is_finite(&s.state));
             for k in 0..4 {
-                prop_assert!(is_admissible(s.out.applied[k], s.out.applied[4 + k], s.failed, false));
+                let (c, w) = (s.out.applied[k], s.out.applied[4 + k]);
+                if s.failed {
+                    prop_assert!(w == 0.0 && c >= 0.0, "failed arm {}: ({}, {})", k, c, w);
+                } else {
+                    prop_assert!(w >= 10.0 * c.abs(), "arm {}: ({}, {})", k, c, w);
+                }
+            }
+            // The rotors are failed exactly when the mode says so.
+            match mode {
+                Mode::Healthy => prop_assert!(!s.failed),
+                Mode::RotorLoss => prop_assert!(s.failed),
+                Mode::FaultInjection => prop_assert_eq!(s.failed, s.steps > s.fault_step.unwrap()),
             }
             if s.done {
                 break;
@@ -92,20 +117,29 @@ proptest! {
     }
 
     #[test]
-    fn diverging_states_are_reported_not_returned(scale in 1e7f64..1e300, seed: u64) {
+    fn states_that_diverge_during_integration_are_reported_not_returned(
+        rates in prop::array::uniform3(2e5f64..9e5),
+        signs in prop::array::uniform3(any::<bool>()),
+        seed: u64,
+    ) {
+        // Body rates inside the divergence bound (1e6) about no principal axis: the gyroscopic
+        // terms blow up within the step's integration.
         let params = Params { cone_rate_max: 0.0, rotor_rate_max: 0.0, ..Params::default() };
         let cfg = EnvConfig::new(Mode::Healthy, params, 10, [0.0; 3], (1.0, 5.0), 0, 2.0, false).unwrap();
         let mut core = EnvCore::new(cfg, 1, 1).unwrap();
         core.seed(0, seed);
         core.reset(0, true);
         let obs_before = core.slots()[0].out.obs;
-        let mut y = rest_state();
-        y[10] = scale;
+        let mut y = core.slots()[0].state;
+        for k in 0..3 {
+            y[RATES + k] = if signs[k] { rates[k] } else { -rates[k] };
+        }
+        prop_assert!(y.iter().all(|v| v.abs() < DIVERGENCE_BOUND));
         core.slots_mut()[0].state = y;
         core.step(&[0.0; 8], Autoreset::Disabled).unwrap();
         let s = &core.slots()[0];
         prop_assert!(s.out.diverged && s.out.terminated);
         prop_assert_eq!(s.out.obs, obs_before);
-        prop_assert!(is_finite(&s.state));
+        prop_assert_eq!(s.state, y);
     }
 }
