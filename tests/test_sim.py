@@ -42,28 +42,32 @@ def test_hover_rates_hold_the_vehicle(phi: float) -> None:
     u = qg.hover_inputs(phi=phi)
     sim.step(u[:4], u[4:], n=1000)
     s = sim.state()
-    assert np.abs(s["acceleration"]).max() < 1e-9
-    assert np.abs(s["angular_acceleration"]).max() < 1e-9
-    assert np.linalg.norm(s["position"]) < 1e-6
-    assert s["time"] == pytest.approx(1.0)
+    # measured: |a| <= 1e-13, |ω̇| <= 5e-14, |p| <= 1.4e-14 after 1 s
+    assert np.abs(s["acceleration"]).max() < 1e-12
+    assert np.abs(s["angular_acceleration"]).max() < 1e-12
+    assert np.linalg.norm(s["position"]) < 1e-12
+    assert s["time"] == pytest.approx(1.0, rel=1e-12)
 
 
 def test_closed_forms_match_the_paper() -> None:
     w13, w24 = qg.hover_rotor_rates()
+    base = math.sqrt(0.429 * G / (4 * 8.048e-6))  # eq. 28 with Fig. 9's m and k_f
     assert w13 == pytest.approx(361.38, abs=0.01)  # MODEL_NOTES: ≈ 361.38 rad/s
-    assert w24 == pytest.approx(w13 / math.sqrt(math.cos(math.pi / 5)))
+    assert w13 == pytest.approx(base, rel=1e-14)
+    assert w24 == pytest.approx(w13 / math.sqrt(math.cos(math.pi / 5)), rel=1e-14)
     assert qg.fault_hover_cone_rate() == pytest.approx(399.5, abs=0.05)  # ≈ 399.5 rad/s at φ = π/10
-    assert qg.fault_hover_oscillation_amplitude() == pytest.approx(G * math.tan(math.pi / 10) ** 2)
-    assert qg.cone_range(0.3) == pytest.approx(2 * math.pi * 0.01 * math.sin(0.3))
+    assert qg.fault_hover_cone_rate() == pytest.approx(base / math.cos(math.pi / 10) ** 2, rel=1e-14)
+    assert qg.fault_hover_oscillation_amplitude() == pytest.approx(G * math.tan(math.pi / 10) ** 2, rel=1e-14)
+    assert qg.cone_range(0.3) == pytest.approx(2 * math.pi * 0.01 * math.sin(0.3), rel=1e-14)
     k = 0.429**2 * G * 0.01 / (4 * 8.048e-6)
-    assert qg.centripetal_force(0.3) == pytest.approx(k * math.sin(0.3) / math.cos(0.3) ** 3)
+    assert qg.centripetal_force(0.3) == pytest.approx(k * math.sin(0.3) / math.cos(0.3) ** 3, rel=1e-14)
     # The minimiser of eq. 36 beats its neighbours.
     for mu in (1e-4, 1e-3, 1e-2):
         phi = qg.trade_off_minimizer(mu)
         for d in (-1e-3, 1e-3):
             if 0 <= phi + d <= math.pi / 4:
                 assert qg.trade_off_cost(phi, mu) <= qg.trade_off_cost(phi + d, mu)
-    assert qg.trade_off_minimizer(0.0) == pytest.approx(math.pi / 4)
+    assert qg.trade_off_minimizer(0.0) == pytest.approx(math.pi / 4, rel=1e-14)
 
 
 def test_admissible_region_of_eq_37() -> None:
@@ -86,8 +90,8 @@ def test_zero_inputs_free_fall() -> None:
     sim = QuadConeSim()
     sim.step(np.zeros(4), np.zeros(4), n=500)
     s = sim.state()
-    assert s["position"][2] == pytest.approx(-0.5 * G * 0.5**2, abs=1e-9)
-    np.testing.assert_allclose(s["acceleration"], [0.0, 0.0, -G], atol=1e-12)
+    assert s["position"][2] == pytest.approx(-0.5 * G * 0.5**2, abs=1e-13)  # measured: 5e-15
+    np.testing.assert_allclose(s["acceleration"], [0.0, 0.0, -G], rtol=0, atol=1e-14)  # measured: 0
 
 
 def test_batch_matches_single_vehicles() -> None:
@@ -112,7 +116,8 @@ def test_batch_matches_single_vehicles() -> None:
 def test_motor_lag_is_a_first_order_response() -> None:
     sim = QuadConeSim(motor_tau=0.05)
     sim.step(np.zeros(4), np.full(4, 400.0), n=50)
-    assert sim.state()["rotor_rates"] == pytest.approx(np.full(4, 400.0 * (1 - math.exp(-1.0))), rel=1e-6)
+    # RK4 at dt = tau/50 follows the exponential to 8e-10 (measured)
+    assert sim.state()["rotor_rates"] == pytest.approx(np.full(4, 400.0 * (1 - math.exp(-1.0))), rel=1e-8)
 
 
 @pytest.mark.parametrize(
