@@ -237,6 +237,26 @@ def markdown_table(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
+#: The README's results table: its modes in order, and the equations of each mode's open-loop inputs.
+README_MODES = ("rotor_loss", "fault_injection", "healthy")
+OPEN_LOOP_EQUATIONS = {"rotor_loss": "eq. 30-33", "fault_injection": "eq. 28-33", "healthy": "eq. 28-29"}
+
+
+def readme_table(rows: list[dict[str, Any]]) -> str:
+    """The README's results table: the PPO and open-loop rows of each mode."""
+    lines = ["| mode | controller | return (mean ± std) | success | pos_rms [m] | max_tilt [deg] |",
+             "|---|---|---|---|---|---|"]
+    for mode in README_MODES:
+        for controller in ("ppo", "open_loop"):
+            r = next((r for r in rows if r["mode"] == mode and r["controller"] == controller), None)
+            if r is None:
+                continue
+            name = "PPO" if controller == "ppo" else f"open loop ({OPEN_LOOP_EQUATIONS[mode]})"
+            lines.append(f"| {mode} | {name} | {r['return_mean']:.1f} ± {r['return_std']:.1f} "
+                         f"| {100 * r['success_rate']:.0f} % | {r['pos_rms_mean']:.3f} | {r['max_tilt_mean']:.1f} |")
+    return "\n".join(lines) + "\n"
+
+
 def targets_table(rows: list[dict[str, Any]], episodes: int) -> str:
     """The PPO rows against the project's targets, with the open-loop success beside them."""
     lines = ["| mode | target | PPO measured | open-loop success | met |", "|---|---|---|---|---|"]
@@ -452,6 +472,8 @@ def main(argv: list[str] | None = None) -> int:
     print()
     print(table)
     print(targets_table(rows, args.episodes))
+    print("README table:\n")
+    print(readme_table(rows))
     return 0
 
 
