@@ -12,7 +12,6 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import quadcone_gym as qg
 from quadcone_gym import MODES, QuadConeEnv, QuadConeSim, QuadConeVectorEnv
 
 finite = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False, allow_infinity=False)
@@ -102,6 +101,40 @@ def test_vector_env_rejects_bad_input() -> None:
         QuadConeVectorEnv(2, num_threads=0)
 
 
+#: The simulator's documented motor ranges (eq. 2): θ̇ ∈ [−2000, 2000], ϖ ∈ [0, 2000] rad/s by default.
+SIM_RATE_MAX = 2000.0
+
+# Fig. 9 and the env's defaults, written out, for the bounds the paper and the docs state.
+MASS, GRAVITY, K_F = 0.429, 9.8, 8.048e-6
+
+
+def env_rate_limits(phi: float) -> tuple[float, float]:
+    """ϖ_max = 2·ϖ_2 (eq. 29) and θ̇_max = 2·θ̇_c (eq. 32-33) at cone angle φ."""
+    w2 = math.sqrt(MASS * GRAVITY / (4 * K_F * math.cos(2 * phi)))
+    theta_c = math.sqrt(MASS * GRAVITY / (4 * K_F)) / math.cos(phi) ** 2
+    return 2 * w2, 2 * theta_c
+
+
+def documented_observation_bounds(terminate_distance: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
+    """The bounds of the env docstring's observation table."""
+    pb = 2 * terminate_distance
+    lo = np.array([-pb] * 3 + [-20.0] * 3 + [-1.0] * 9 + [-50.0] * 3 + [-1.0] * 12 + [0.0] * 5)
+    hi = np.array([pb] * 3 + [20.0] * 3 + [1.0] * 9 + [50.0] * 3 + [1.0] * 12 + [1.0] * 5)
+    return lo, hi
+
+
+def assert_eq37(rates: np.ndarray, failed: bool, phi: float) -> None:
+    """Eq. 37 as the paper states it (Fig. 15 for the failed cone rates), within the action ranges."""
+    cone, rotor = np.asarray(rates[:4]), np.asarray(rates[4:])
+    w_max, c_max = env_rate_limits(phi)
+    if failed:
+        assert np.all(rotor == 0.0) and np.all(cone >= 0.0), rates
+        assert np.all(cone <= c_max * (1 + 1e-12)), rates
+    else:
+        assert np.all(rotor >= 10.0 * np.abs(cone)), rates
+        assert np.all(rotor <= w_max * (1 + 1e-12)), rates
+
+
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     position=st.lists(finite, min_size=3, max_size=3),
@@ -123,9 +156,9 @@ def test_simulator_never_panics_and_keeps_a_unit_quaternion(position, velocity, 
     q = s["quaternion"]
     if np.all(np.isfinite(q)):
         assert abs(float(np.linalg.norm(q)) - 1.0) < 1e-12
-    applied = s["inputs"]
-    p = sim.params
-    assert np.all(np.abs(applied[:4]) <= p["cone_rate_max"]) and np.all(applied[4:] >= 0)
+    # the commands saturated to the documented motor ranges (eq. 2), computed here
+    want = np.concatenate([np.clip(cone_rates, -SIM_RATE_MAX, SIM_RATE_MAX), np.clip(rotor_rates, 0.0, SIM_RATE_MAX)])
+    np.testing.assert_array_equal(s["inputs"], want)
 
 
 @settings(max_examples=40, deadline=None)
@@ -138,16 +171,55 @@ def test_simulator_never_panics_and_keeps_a_unit_quaternion(position, velocity, 
 )
 def test_env_outputs_are_finite_and_inputs_admissible(mode, actions, seed, phi) -> None:
     env = QuadConeEnv(mode=mode, phi=phi, fault_window=(0.0, 0.2))
+    lo, hi = documented_observation_bounds()
     obs, info = env.reset(seed=seed)
-    for a in actions:
+    fault_time = info["fault_time"]
+    for k, a in enumerate(actions):
         obs, reward, terminated, truncated, info = env.step(np.asarray(a, dtype=np.float32))
-        assert env.observation_space.contains(obs) and math.isfinite(reward)
-        r = info["applied_rates"]
-        assert all(qg.is_admissible(float(r[k]), float(r[4 + k]), info["rotor_failed"]) for k in range(4))
+        assert obs.shape == (35,) and obs.dtype == np.float32 and math.isfinite(reward)
+        assert np.all(obs >= lo) and np.all(obs <= hi), obs
+        # rotor_loss: failed from the first step; fault_injection: from the step starting at the fault
+        failed = mode == "rotor_loss" or (mode == "fault_injection" and k * 0.01 >= fault_time - 1e-9)
+        assert info["rotor_failed"] is failed and obs[34] == float(failed)
+        assert_eq37(info["applied_rates"], failed, phi)
         q = env.state()[6:10]
         assert abs(float(np.linalg.norm(q)) - 1.0) < 1e-12
         if terminated:
             break
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    mode=st.sampled_from(MODES),
+    direction=st.lists(st.floats(-1, 1), min_size=3, max_size=3).filter(lambda v: sum(x * x for x in v) > 1e-2),
+    rate=st.floats(2e4, 9e5),
+    velocity=st.lists(st.floats(-1e3, 1e3), min_size=3, max_size=3),
+    offset=st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3),
+    action=st.lists(st.floats(-1, 1), min_size=8, max_size=8),
+    seed=st.integers(0, 2**32),
+)
+def test_a_state_that_diverges_during_the_step_terminates_with_the_last_observation(
+        mode, direction, rate, velocity, offset, action, seed) -> None:
+    # Finite and inside the divergence bound (1e6) before the step; body rates of 2e4-9e5 rad/s blow up
+    # in the RK4 substeps, so the bound is crossed (or the state overflows) during integration.
+    env = QuadConeEnv(mode=mode)
+    first, _ = env.reset(seed=seed)
+    state = env.state()
+    state[0:3] = env.target + np.asarray(offset)
+    state[3:6] = velocity
+    state[10:13] = rate * np.asarray(direction) / np.linalg.norm(direction)
+    env.set_state(state)
+    before = env.state().copy()
+    assert np.all(np.isfinite(before)) and np.max(np.abs(before)) < 1e6
+    obs, reward, terminated, truncated, info = env.step(np.asarray(action, dtype=np.float32))
+    assert terminated and not truncated and info["diverged"] and reward == 0.0
+    assert all(v == 0.0 for v in info["reward_terms"].values())
+    np.testing.assert_array_equal(env.state(), before)  # the state stays at the last finite one
+    np.testing.assert_array_equal(obs, first)  # and so does the observation
+    lo, hi = documented_observation_bounds()
+    assert np.all(np.isfinite(obs)) and np.all(obs >= lo) and np.all(obs <= hi)
+    obs, _ = env.reset(seed=seed)  # the env is usable again
+    np.testing.assert_array_equal(obs, first)
 
 
 @settings(max_examples=40, deadline=None)
