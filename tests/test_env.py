@@ -173,14 +173,27 @@ def test_render_rgb_array_changes_when_the_vehicle_moves() -> None:
 def test_record_video(tmp_path) -> None:  # type: ignore[no-untyped-def]
     pytest.importorskip("pygame")
     pytest.importorskip("moviepy")
+    import imageio_ffmpeg
     from gymnasium.wrappers import RecordVideo
 
-    env = RecordVideo(gym.make("QuadCone-v0", render_mode="rgb_array"), str(tmp_path), disable_logger=True)
+    folder = tmp_path / "videos"
+    env = RecordVideo(gym.make("QuadCone-v0", mode="rotor_loss", render_mode="rgb_array"), str(folder),
+                      disable_logger=True)
     env.reset(seed=0)
     for _ in range(20):
-        env.step(env.action_space.sample())
+        _, _, terminated, truncated, _ = env.step(np.full(8, -1.0, dtype=np.float32))  # cones stopped: it falls
+        assert not (terminated or truncated)
     env.close()
-    assert list(tmp_path.glob("*.mp4"))
+    videos = list(folder.glob("*.mp4"))
+    assert len(videos) == 1
+    # the reset frame and one per step, at the env's 100 frames per second
+    assert imageio_ffmpeg.count_frames_and_secs(str(videos[0])) == (21, 0.21)
+    reader = imageio_ffmpeg.read_frames(str(videos[0]))
+    meta = next(reader)
+    assert meta["size"] == (480, 480) and meta["fps"] == 100.0
+    frames = [np.frombuffer(f, dtype=np.uint8) for f in reader]
+    assert len(frames) == 21 and frames[0].std() > 5.0
+    assert np.abs(frames[0].astype(int) - frames[-1].astype(int)).mean() > 0.5  # it moved (measured: 2.7)
 
 
 @pytest.mark.parametrize(
