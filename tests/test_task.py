@@ -211,7 +211,9 @@ def test_the_start_observation_follows_the_same_definition() -> None:
 @pytest.mark.parametrize("eps", [1e-6, 1e-8])
 def test_termination_flips_at_the_distance_bound(terminate_distance: float, eps: float) -> None:
     direction = np.array([0.48, -0.6, 0.64])  # a unit vector
-    kwargs = {} if terminate_distance == TERMINATE_DISTANCE else {"terminate_distance": terminate_distance}
+    kwargs: dict[str, Any] = {}
+    if terminate_distance != TERMINATE_DISTANCE:
+        kwargs["terminate_distance"] = terminate_distance
     env = gym.make("QuadCone-v0", **kwargs)
     env.reset(seed=0, options={"perturb": False})
     action = env.unwrapped.open_loop_action()  # type: ignore[attr-defined]  # eq. 28-29: no acceleration
