@@ -629,9 +629,46 @@ fn snapshots_restore_and_continue_bitwise() {
     }
     let mut rng = StdRng::seed_from_u64(0);
     let actions: Vec<f32> = (0..24 * 40).map(|_| rng.random_range(-1.0..1.0)).collect();
+    let mut truncations = 0;
     for t in 0..15 {
         c.step(&actions[24 * t..24 * (t + 1)], Autoreset::NextStep).unwrap();
+        // Every step's snapshot restores to itself, the step that truncates included.
+        truncations += c
+            .slots()
+            .iter()
+            .filter(|s| s.out.truncated && !s.out.terminated)
+            .count();
+        let w = c.snapshot();
+        let mut probe = EnvCore::new(config_with(Mode::FaultInjection, (0.05, 0.3), 12), 3, 1).unwrap();
+        probe.restore(&w).unwrap();
+        assert_eq!(probe.snapshot(), w, "step {t}");
+        for (a, b) in probe.slots().iter().zip(c.slots()) {
+            assert_eq!(
+                (
+                    a.out.terminated,
+                    a.out.truncated,
+                    a.out.diverged,
+                    a.out.reset,
+                    a.done,
+                    a.failed
+                ),
+                (
+                    b.out.terminated,
+                    b.out.truncated,
+                    b.out.diverged,
+                    b.out.reset,
+                    b.done,
+                    b.failed
+                )
+            );
+            assert_eq!(
+                (a.out.obs, a.out.applied, a.out.reward),
+                (b.out.obs, b.out.applied, b.out.reward)
+            );
+            assert_eq!((a.state, a.steps, a.fault_step), (b.state, b.steps, b.fault_step));
+        }
     }
+    assert!(truncations > 0);
     let words = c.snapshot();
     let mut copy = EnvCore::new(config_with(Mode::FaultInjection, (0.05, 0.3), 12), 3, 1).unwrap();
     copy.restore(&words).unwrap();

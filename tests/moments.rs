@@ -595,3 +595,25 @@ fn axes_of_each_arm_follow_eq_6() {
         }
     }
 }
+
+#[test]
+fn arm_state_reports_the_spin_and_thrust_of_eq_21_26() {
+    let mut rng = StdRng::seed_from_u64(17);
+    let p = Params::default();
+    let model = Model::new(p).unwrap();
+    for _ in 0..100 {
+        let (y, _) = random_state(&mut rng, &p);
+        for k in 0..4 {
+            let a = model.arm_state(&y, k);
+            let spin = y[CONE_RATE + k] * p.phi.cos() + y[ROTOR_RATE + k];
+            assert!(
+                (a.spin - spin).abs() <= 1e-12 * spin.abs().max(1.0),
+                "{} vs {spin}",
+                a.spin
+            );
+            assert!((a.thrust - p.k_f * spin * spin.abs()).abs() <= 1e-12 * (p.k_f * spin * spin).max(1e-9));
+            let z = column(&rotor_frame(k + 1, p.phi, y[CONE_ANGLE + k]), 2);
+            assert!((0..3).all(|c| (a.rotor_axis[c] - z[c]).abs() < 1e-14));
+        }
+    }
+}
