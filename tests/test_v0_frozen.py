@@ -1,0 +1,66 @@
+"""`QuadCone-v0` is frozen: its spaces, defaults and trajectories stay bitwise as recorded in
+`tests/fixtures/v0_trajectories.json` (by `tests/fixtures/record_v0.py`, before the scenario model), so that
+published numbers stay reproducible."""
+
+from __future__ import annotations
+
+import base64
+import importlib.util
+import json
+from pathlib import Path
+from types import ModuleType
+
+import numpy as np
+import pytest
+
+FIXTURES = Path(__file__).resolve().parent / "fixtures"
+
+
+def recorder() -> ModuleType:
+    spec = importlib.util.spec_from_file_location("record_v0", FIXTURES / "record_v0.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def recorded() -> dict:
+    return json.loads((FIXTURES / "v0_trajectories.json").read_text())
+
+
+@pytest.fixture(scope="module")
+def fresh() -> dict:
+    return recorder().record()
+
+
+def test_v0_reproduces_its_recorded_trajectories_bitwise(recorded: dict, fresh: dict) -> None:
+    rec = recorder()
+    assert sorted(fresh) == sorted(recorded)
+    differing = []
+    for key, entry in recorded.items():
+        now = rec.digest(fresh[key])
+        if now != {k: entry[k] for k in ("dtype", "shape", "sha256")}:
+            where = ""
+            if "base64" in entry:
+                old = np.frombuffer(base64.b64decode(entry["base64"]), dtype="<f8")
+                new = np.asarray(fresh[key], dtype="<f8").ravel()
+                n = min(len(old), len(new))
+                bad = np.flatnonzero(old[:n] != new[:n])
+                where = f" (first differing step {bad[0] if len(bad) else n}: {old[bad[0]] if len(bad) else '-'}"
+                where += f" -> {new[bad[0]] if len(bad) else '-'})"
+            differing.append(key + where)
+    assert not differing, f"{len(differing)} recorded arrays changed: " + "; ".join(differing[:10])
+
+
+def test_the_fixture_covers_episode_ends_faults_and_the_lag_path(fresh: dict) -> None:
+    # The recording is only a guard if it reaches what could change: terminations and truncations, the
+    # rotor failure of fault_injection, and the lagged-motor integrator.
+    ends = sum(int(fresh[k].sum()) for k in fresh if k.startswith("single/") and k.endswith("/terminated"))
+    assert ends > 0
+    for seed in (3, 2024):
+        obs = fresh[f"single/fault_injection/early_fault_lagged/{seed}/obs"]
+        assert obs[0, 34] == 0.0 and obs[:, 34].max() == 1.0
+    lagged = fresh["single/healthy/early_fault_lagged/3/applied_rates"]
+    states = fresh["single/healthy/early_fault_lagged/3/state"]
+    assert not np.array_equal(states[:, 21:25], lagged[:, 4:8]), "the lag path was not taken"
