@@ -1,5 +1,5 @@
 //! The quad-cone-rotor's Newton-Euler model (Sections II-III, eq. 3-27), read as
-//! `shared/MODEL_NOTES.md` says, and its RK4 integration.
+//! `docs/MODEL_NOTES.md` says, and its RK4 integration.
 //!
 //! # Frames and conventions
 //! - World frame: Z up. Body frame F_B: X_B along arm 1, Y_B along arm 2, arms counter-clockwise.
