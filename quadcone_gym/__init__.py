@@ -1,6 +1,7 @@
 """quadcone-gym: the quad-cone-rotor (Shen, Ma, Tsuchiya) as a Gymnasium environment.
 
-Importing the package registers ``QuadCone-v0``::
+Importing the package registers ``QuadCone-v0`` (the paper's ideal vehicle, frozen) and ``QuadCone-v1``
+(the realistic scenario preset)::
 
     import gymnasium as gym
     import quadcone_gym
@@ -58,4 +59,12 @@ if "QuadCone-v0" not in registry:
         entry_point="quadcone_gym.envs.quadcone:QuadConeEnv",
         vector_entry_point="quadcone_gym.envs.vector:QuadConeVectorEnv",
         max_episode_steps=1000,
+    )
+if "QuadCone-v1" not in registry:
+    register(
+        id="QuadCone-v1",
+        entry_point="quadcone_gym.envs.quadcone:QuadConeEnv",
+        vector_entry_point="quadcone_gym.envs.vector:QuadConeVectorEnv",
+        max_episode_steps=1000,
+        kwargs={"preset": "v1"},
     )

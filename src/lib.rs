@@ -14,5 +14,5 @@ pub mod params;
 mod python;
 
 pub use batch::{Batch, Workers};
-pub use model::{Inputs, Model, State, N_INPUTS, STATE_LEN};
+pub use model::{External, Inputs, Model, State, N_INPUTS, STATE_LEN};
 pub use params::{Error, Params};

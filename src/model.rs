@@ -88,6 +88,30 @@ pub fn arm_sign(i: usize) -> f64 {
     }
 }
 
+/// An external force and moment on the vehicle, constant over a step: wind, gusts, a push (Σ F_ext of
+/// eq. 16 and Σ τ_ext of eq. 12-14).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct External {
+    /// Force on the centre of mass, world frame [N].
+    pub force: Vector3<f64>,
+    /// Moment about the centre of mass, body frame F_B [N·m].
+    pub moment: Vector3<f64>,
+}
+
+impl External {
+    /// No external force or moment.
+    pub const NONE: External = External {
+        force: Vector3::new(0.0, 0.0, 0.0),
+        moment: Vector3::new(0.0, 0.0, 0.0),
+    };
+
+    /// Whether any component is non-zero (a zero input leaves the integration bitwise untouched).
+    #[inline]
+    pub fn is_active(&self) -> bool {
+        self.force != Vector3::zeros() || self.moment != Vector3::zeros()
+    }
+}
+
 /// Fixed geometry of one arm.
 #[derive(Debug, Clone, Copy)]
 struct Arm {
@@ -359,7 +383,12 @@ impl Model {
 
     /// Time derivative of the state under motor commands `u` (already saturated).
     pub fn derivative(&self, y: &State, u: &Inputs) -> State {
-        self.derivative_with_axes(y, u, &self.rotor_axes(y), &self.arm_rates(y))
+        self.derivative_external(y, u, &External::NONE)
+    }
+
+    /// [`Model::derivative`] with an external force and moment acting.
+    pub fn derivative_external(&self, y: &State, u: &Inputs, ext: &External) -> State {
+        self.derivative_with_axes(y, u, &self.rotor_axes(y), &self.arm_rates(y), ext)
     }
 
     /// [`Model::derivative`] with the rotor axes of `y` already computed.
@@ -369,7 +398,14 @@ impl Model {
     /// constant J₀ = I_B + Σ I_Ci + 4 I_R,transverse·1. This is the sum of the parts' I·ω (eq. 8-11),
     /// because each cone's inertia maps its own axis to I_C,axial times it.
     #[inline]
-    fn derivative_with_axes(&self, y: &State, u: &Inputs, axes: &[Vector3<f64>; 4], rates: &ArmRates) -> State {
+    fn derivative_with_axes(
+        &self,
+        y: &State,
+        u: &Inputs,
+        axes: &[Vector3<f64>; 4],
+        rates: &ArmRates,
+        ext: &External,
+    ) -> State {
         let p = &self.params;
         let mut dy = [0.0; STATE_LEN];
         let w = v3(y, RATES);
@@ -453,7 +489,11 @@ impl Model {
         );
         let zz: [f64; 6] = std::array::from_fn(|c| sum(&zz[c]));
         // Euler equation of the assembly in F_B: one 3×3 solve for ω̇_B (eq. 12-14).
-        let rhs = moment - w.cross(&h) - known;
+        let mut rhs = moment - w.cross(&h) - known;
+        let active = ext.is_active();
+        if active {
+            rhs += ext.moment;
+        }
         let m = [
             j[0] + d * zz[0],
             j[1] + d * zz[1],
@@ -470,7 +510,10 @@ impl Model {
         let (qw, qv) = (qr.w, qr.imag());
         let qv2 = qv.norm_squared();
         let turned = force * (qw * qw - qv2) + qv * (2.0 * qv.dot(&force)) + qv.cross(&force) * (2.0 * qw);
-        let acc = turned / ((qw * qw + qv2) * p.mass) - Vector3::new(0.0, 0.0, p.gravity);
+        let mut acc = turned / ((qw * qw + qv2) * p.mass) - Vector3::new(0.0, 0.0, p.gravity);
+        if active {
+            acc += ext.force / p.mass;
+        }
         put3(&mut dy, POS, &v3(y, VEL));
         put3(&mut dy, VEL, &acc);
         // Attitude kinematics: q̇ = ½ q ⊗ (0, ω_B).
@@ -514,17 +557,17 @@ impl Model {
     /// One RK4 step of length `dt` under constant (saturated) commands, then quaternion renormalisation.
     #[inline]
     pub fn rk4_step(&self, y: &mut State, u: &Inputs) {
-        self.rk4_step_from(y, u, self.rotor_axes(y));
+        self.rk4_step_from(y, u, self.rotor_axes(y), &External::NONE);
     }
 
     /// [`Model::rk4_step`] given the rotor axes at `y`; returns the rotor axes at the new state.
     #[inline]
-    fn rk4_step_from(&self, y: &mut State, u: &Inputs, axes1: [Vector3<f64>; 4]) -> [Vector3<f64>; 4] {
+    fn rk4_step_from(&self, y: &mut State, u: &Inputs, axes1: [Vector3<f64>; 4], ext: &External) -> [Vector3<f64>; 4] {
         let h = self.params.dt;
-        let k1 = self.derivative_with_axes(y, u, &axes1, &self.arm_rates(y));
+        let k1 = self.derivative_with_axes(y, u, &axes1, &self.arm_rates(y), ext);
         let y2 = axpy(y, 0.5 * h, &k1);
         let axes2 = self.rotor_axes(&y2);
-        let k2 = self.derivative_with_axes(&y2, u, &axes2, &self.arm_rates(&y2));
+        let k2 = self.derivative_with_axes(&y2, u, &axes2, &self.arm_rates(&y2), ext);
         let y3 = axpy(y, 0.5 * h, &k2);
         // Stages 2 and 3 share their cone angles whenever the cone rates are constant (ideal motors).
         let axes3 = if y3[CONE_ANGLE..CONE_ANGLE + 4] == y2[CONE_ANGLE..CONE_ANGLE + 4] {
@@ -532,10 +575,10 @@ impl Model {
         } else {
             self.rotor_axes(&y3)
         };
-        let k3 = self.derivative_with_axes(&y3, u, &axes3, &self.arm_rates(&y3));
+        let k3 = self.derivative_with_axes(&y3, u, &axes3, &self.arm_rates(&y3), ext);
         let y4 = axpy(y, h, &k3);
         let axes4 = self.rotor_axes(&y4);
-        let k4 = self.derivative_with_axes(&y4, u, &axes4, &self.arm_rates(&y4));
+        let k4 = self.derivative_with_axes(&y4, u, &axes4, &self.arm_rates(&y4), ext);
         for i in 0..STATE_LEN {
             y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
         }
@@ -563,21 +606,22 @@ impl Model {
         axes1: &[Vector3<f64>; 4],
         rates: &ArmRates,
         trig: &mut ConeTrig,
+        ext: &External,
     ) -> [Vector3<f64>; 4] {
         let h = self.params.dt;
         // The derivative reads the cone angles only through the axes, and the motor rates are
         // constant, so the stages need only position, velocity, attitude and body rates.
-        let k1 = self.derivative_with_axes(y, u, axes1, rates);
+        let k1 = self.derivative_with_axes(y, u, axes1, rates, ext);
         let y2 = axpy_moving(y, 0.5 * h, &k1);
         trig.advance();
         let axes2 = self.rotor_axes_trig(trig);
-        let k2 = self.derivative_with_axes(&y2, u, &axes2, rates);
+        let k2 = self.derivative_with_axes(&y2, u, &axes2, rates, ext);
         let y3 = axpy_moving(y, 0.5 * h, &k2);
-        let k3 = self.derivative_with_axes(&y3, u, &axes2, rates);
+        let k3 = self.derivative_with_axes(&y3, u, &axes2, rates, ext);
         let y4 = axpy_moving(y, h, &k3);
         trig.advance();
         let axes4 = self.rotor_axes_trig(trig);
-        let k4 = self.derivative_with_axes(&y4, u, &axes4, rates);
+        let k4 = self.derivative_with_axes(&y4, u, &axes4, rates, ext);
         for i in 0..CONE_ANGLE {
             y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
         }
@@ -597,6 +641,12 @@ impl Model {
     /// Advances `n` physics steps holding the motor commands `u` [rad/s] (saturated to the motor ranges).
     #[inline]
     pub fn step(&self, y: &mut State, u: &Inputs, n: usize) {
+        self.step_external(y, u, n, &External::NONE);
+    }
+
+    /// [`Model::step`] with an external force and moment acting, constant over the `n` steps.
+    #[inline]
+    pub fn step_external(&self, y: &mut State, u: &Inputs, n: usize, ext: &External) {
         let u = self.apply_commands(y, u);
         if self.params.cone_motor_tau == 0.0 && self.params.rotor_motor_tau == 0.0 {
             let half = 0.5 * self.params.dt;
@@ -608,14 +658,14 @@ impl Model {
                 let mut trig = ConeTrig::new(y, half);
                 let mut axes = self.rotor_axes_trig(&trig);
                 for _ in 0..TRIG_RESYNC.min(n - done) {
-                    axes = self.rk4_step_constant_cones(y, &u, &axes, &rates, &mut trig);
+                    axes = self.rk4_step_constant_cones(y, &u, &axes, &rates, &mut trig, ext);
                 }
                 done += TRIG_RESYNC.min(n - done);
             }
         } else {
             let mut axes = self.rotor_axes(y);
             for _ in 0..n {
-                axes = self.rk4_step_from(y, &u, axes);
+                axes = self.rk4_step_from(y, &u, axes, ext);
             }
         }
     }

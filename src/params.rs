@@ -6,12 +6,20 @@ use std::fmt;
 /// An invalid argument or parameter: names the field, the value and what is allowed.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Error {
-    /// `field` has `value`, outside `allowed`.
+    /// `field` has `value`, outside `allowed` (a `ValueError` in Python).
     Invalid {
         field: String,
         value: String,
         allowed: String,
     },
+    /// `field` has a value of the wrong kind (a `TypeError` in Python).
+    Type {
+        field: String,
+        value: String,
+        expected: String,
+    },
+    /// An unknown keyword argument (a `TypeError` in Python, as for any function).
+    Unknown { name: String, allowed: String },
 }
 
 impl Error {
@@ -24,12 +32,24 @@ impl Error {
     }
 }
 
+impl Error {
+    pub fn type_error(field: impl Into<String>, value: impl fmt::Display, expected: &str) -> Self {
+        Error::Type {
+            field: field.into(),
+            value: value.to_string(),
+            expected: expected.to_string(),
+        }
+    }
+}
+
 impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Error::Invalid { field, value, allowed } => {
                 write!(f, "{field} = {value} is invalid: {allowed}")
             }
+            Error::Type { field, value, expected } => write!(f, "{field} must be {expected}, got {value}"),
+            Error::Unknown { name, allowed } => write!(f, "unknown keyword argument {name:?}; allowed: {allowed}"),
         }
     }
 }

@@ -8,7 +8,9 @@
 use std::f64::consts::PI;
 
 use quadcone_gym::batch::PARALLEL_MIN;
-use quadcone_gym::env::{observe, Autoreset, EnvConfig, EnvCore, Mode, Slot, OBS_LEN};
+use quadcone_gym::env::sensors::Sensed;
+use quadcone_gym::env::{observe, Autoreset, EnvConfig, EnvCore, Mode, Slot, OBS_LEN_V0 as OBS_LEN};
+use quadcone_gym::model::attitude;
 use quadcone_gym::model::{rest_state, CONE_ANGLE, CONE_RATE, POS, QUAT, RATES, ROTOR_RATE, VEL};
 use quadcone_gym::{Params, State};
 use rand::rngs::StdRng;
@@ -34,12 +36,23 @@ fn config(mode: Mode) -> EnvConfig {
 }
 
 fn config_with(mode: Mode, window: (f64, f64), max_steps: u32) -> EnvConfig {
-    let params = Params {
-        cone_rate_max: 0.0,
-        rotor_rate_max: 0.0,
-        ..Params::default()
-    };
-    EnvConfig::new(mode, params, 10, [0.0, 0.0, 1.0], window, max_steps, 2.0, false).unwrap()
+    EnvConfig {
+        mode,
+        fault_window: window,
+        max_steps,
+        ..EnvConfig::default()
+    }
+    .validated()
+    .unwrap()
+}
+
+/// The observation of an exactly sensed state.
+fn exact(y: &State, applied: &[f64; 8]) -> Sensed {
+    Sensed {
+        state: *y,
+        rotation: attitude(y).to_rotation_matrix(),
+        motor: *applied,
+    }
 }
 
 fn core(mode: Mode, seed: u64) -> EnvCore {
@@ -111,7 +124,7 @@ fn healthy_actions_map_to_rates_then_into_eq_37() {
     let mut rng = StdRng::seed_from_u64(1);
     for _ in 0..2000 {
         let a: [f64; 8] = std::array::from_fn(|_| rng.random_range(-1.5..1.5));
-        let u = c.map_action(&a, false);
+        let u = c.map_action(&a, [false; 4]);
         for k in 0..4 {
             let (ac, ar) = (a[k].clamp(-1.0, 1.0), a[4 + k].clamp(-1.0, 1.0));
             let w = 0.5 * (ar + 1.0) * p.rotor_rate_max;
@@ -131,7 +144,7 @@ fn healthy_actions_map_to_rates_then_into_eq_37() {
         }
     }
     // The ends of the action range: full rotor rate, and the cone at a tenth of it.
-    let u = c.map_action(&[1.0, -1.0, 0.0, 1.0, 1.0, 1.0, -1.0, 1.0], false);
+    let u = c.map_action(&[1.0, -1.0, 0.0, 1.0, 1.0, 1.0, -1.0, 1.0], [false; 4]);
     assert_eq!(u[4], p.rotor_rate_max);
     assert_eq!(u[6], 0.0);
     assert_eq!(u[2], 0.0);
@@ -143,7 +156,7 @@ fn failed_rotor_actions_drive_only_forward_cone_rates() {
     let c = core(Mode::RotorLoss, 0);
     let p = c.config().params;
     for a in [-2.0, -1.0, -0.5, 0.0, 0.3, 1.0, 3.0] {
-        let u = c.map_action(&[a, a, a, a, 1.0, 1.0, 1.0, 1.0], true);
+        let u = c.map_action(&[a, a, a, a, 1.0, 1.0, 1.0, 1.0], [true; 4]);
         let expected = 0.5 * (a.clamp(-1.0, 1.0) + 1.0) * p.cone_rate_max;
         for k in 0..4 {
             assert!((u[k] - expected).abs() < 1e-9, "a = {a}: {} vs {expected}", u[k]);
@@ -151,14 +164,14 @@ fn failed_rotor_actions_drive_only_forward_cone_rates() {
         }
     }
     // With reverse cone rates allowed (eq. 37 as written), a = −1 is full reverse.
-    let params = Params {
-        cone_rate_max: 0.0,
-        rotor_rate_max: 0.0,
-        ..Params::default()
+    let cfg = EnvConfig {
+        mode: Mode::RotorLoss,
+        target: [0.0; 3],
+        allow_reverse_cone: true,
+        ..EnvConfig::default()
     };
-    let cfg = EnvConfig::new(Mode::RotorLoss, params, 10, [0.0; 3], (1.0, 5.0), 0, 2.0, true).unwrap();
     let rev = EnvCore::new(cfg, 1, 1).unwrap();
-    let u = rev.map_action(&[-1.0, -0.5, 0.5, 1.0, 1.0, 1.0, 1.0, 1.0], true);
+    let u = rev.map_action(&[-1.0, -0.5, 0.5, 1.0, 1.0, 1.0, 1.0, 1.0], [true; 4]);
     let m = rev.config().params.cone_rate_max;
     for (k, a) in [-1.0, -0.5, 0.5, 1.0].iter().enumerate() {
         assert!((u[k] - a * m).abs() < 1e-9, "{u:?}");
@@ -190,7 +203,7 @@ fn observation_entries_rebuild_from_the_state() {
                     rng.random_range(0.0..p.rotor_rate_max)
                 }
             });
-            let o = observe(&cfg, &y, &applied, failed);
+            let o = observe(&cfg, &exact(&y, &applied), [failed; 4]);
             let r = rotation(quat(&y));
             let mut e = [0f64; OBS_LEN];
             for k in 0..3 {
@@ -232,7 +245,7 @@ fn observation_is_clipped_into_its_documented_bounds() {
     y[VEL] = -1e3;
     y[RATES] = 1e3;
     y[RATES + 2] = -1e3;
-    let o = observe(&cfg, &y, &[0.0; 8], false);
+    let o = observe(&cfg, &exact(&y, &[0.0; 8]), [false; 4]);
     // Position error within ±2·terminate_distance, velocity within ±20 m/s, body rates ±50 rad/s.
     assert_eq!((o[0], o[1], o[2]), (4.0, -4.0, -1.0));
     assert_eq!((o[3], o[5]), (-20.0, 20.0));
@@ -251,8 +264,8 @@ fn observation_is_clipped_into_its_documented_bounds() {
         30..=34 => 0.0,
         _ => -1.0,
     });
-    assert_eq!(hi, expected_hi);
-    assert_eq!(lo, expected_lo);
+    assert_eq!(hi[..OBS_LEN], expected_hi);
+    assert_eq!(lo[..OBS_LEN], expected_lo);
 }
 
 #[test]
@@ -428,7 +441,7 @@ fn the_start_distribution_stays_inside_and_fills_its_documented_ranges() {
                     &y[CONE_RATE..]
                 );
             }
-            assert_eq!(s.failed, failed);
+            assert_eq!(s.any_failed(), failed);
             assert_eq!(s.steps, 0);
             assert!(!s.done);
             match mode {
@@ -511,9 +524,9 @@ fn fault_injection_kills_the_rotor_motors_at_the_drawn_step() {
         for step in 0..25u32 {
             c.step(&[0.0; 8], Autoreset::Disabled).unwrap();
             let s = &c.slots()[0];
-            assert_eq!(s.failed, step >= k, "step {step}, fault at {k}");
+            assert_eq!(s.any_failed(), step >= k, "step {step}, fault at {k}");
             let rotors = &s.out.applied[4..];
-            if s.failed {
+            if s.any_failed() {
                 assert!(rotors.iter().all(|w| *w == 0.0), "step {step}: {rotors:?}");
                 assert!(s.state[ROTOR_RATE..ROTOR_RATE + 4].iter().all(|w| *w == 0.0));
                 assert_eq!(s.out.obs[34], 1.0);
@@ -650,7 +663,7 @@ fn snapshots_restore_and_continue_bitwise() {
                     a.out.diverged,
                     a.out.reset,
                     a.done,
-                    a.failed
+                    a.any_failed()
                 ),
                 (
                     b.out.terminated,
@@ -658,7 +671,7 @@ fn snapshots_restore_and_continue_bitwise() {
                     b.out.diverged,
                     b.out.reset,
                     b.done,
-                    b.failed
+                    b.any_failed()
                 )
             );
             assert_eq!(
@@ -679,17 +692,37 @@ fn snapshots_restore_and_continue_bitwise() {
         assert_eq!(slot_bits(&c.slots()[0]), slot_bits(&copy.slots()[0]), "step {t}");
         assert_eq!(c.snapshot(), copy.snapshot(), "step {t}");
     }
-    // A wrong length or a non-finite state is refused and changes nothing.
+    // Bytes that are not a snapshot, another format version, or a non-finite state are refused and
+    // change nothing.
     let before = copy.snapshot();
     let err = copy.restore(&words[1..]).unwrap_err().to_string();
     assert!(err.starts_with("snapshot"), "{err}");
-    let mut bad = words.clone();
-    bad[6] = f64::NAN.to_bits();
-    assert!(copy.restore(&bad).unwrap_err().to_string().contains("non-finite"));
-    let mut bad_last = words.clone();
-    let n = bad_last.len() / 3;
-    bad_last[2 * n + 6] = f64::INFINITY.to_bits();
-    assert!(copy.restore(&bad_last).is_err());
+    let edit = |f: &dyn Fn(&mut serde_json::Value)| {
+        let mut v: serde_json::Value = serde_json::from_slice(&words).unwrap();
+        f(&mut v);
+        serde_json::to_vec(&v).unwrap()
+    };
+    let err = copy
+        .restore(&edit(&|v| v["version"] = 99.into()))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("version 99"), "{err}");
+    let nan = f64::NAN.to_bits();
+    let err = copy
+        .restore(&edit(&|v| v["slots"][0]["state"][0] = nan.into()))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("non-finite"), "{err}");
+    assert!(copy
+        .restore(&edit(&|v| v["slots"][2]["state"][3] = f64::INFINITY.to_bits().into()))
+        .is_err());
+    let err = copy
+        .restore(&edit(&|v| {
+            v["slots"].as_array_mut().unwrap().pop();
+        }))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("2 envs"), "{err}");
     assert_eq!(copy.snapshot(), before);
 }
 
@@ -703,7 +736,7 @@ fn slot_bits(s: &Slot) -> Vec<u64> {
     v.extend([
         s.steps as u64,
         s.fault_step.map_or(u64::MAX, |k| k as u64),
-        s.failed as u64,
+        s.any_failed() as u64,
         s.done as u64,
         s.out.terminated as u64,
         s.out.truncated as u64,
@@ -738,11 +771,11 @@ fn worker_threads_give_bitwise_the_same_episodes() {
             let (mut resets, mut faults, mut terminations) = (0, 0, 0);
             let mut trace = Vec::new();
             for t in 0..steps {
-                let before: Vec<bool> = c.slots().iter().map(|s| s.failed).collect();
+                let before: Vec<bool> = c.slots().iter().map(|s| s.any_failed()).collect();
                 c.step(&actions[n * 8 * t..n * 8 * (t + 1)], autoreset).unwrap();
                 for (s, was) in c.slots().iter().zip(before) {
                     resets += s.out.reset as usize;
-                    faults += (s.failed && !was) as usize;
+                    faults += (s.any_failed() && !was) as usize;
                     terminations += s.out.terminated as usize;
                     trace.push(slot_bits(s));
                 }
@@ -772,7 +805,17 @@ fn bad_configurations_name_the_argument() {
     let phi = PI / 10.0;
     let (tc, w2) = (theta_c(phi), hover_rates(phi).1);
     let new = |p: Params, substeps: usize, target: [f64; 3], window: (f64, f64), dist: f64| {
-        EnvConfig::new(Mode::Healthy, p, substeps, target, window, 0, dist, false)
+        EnvConfig {
+            params: p,
+            cone_rate_max: (p.cone_rate_max != 0.0).then_some(p.cone_rate_max),
+            rotor_rate_max: (p.rotor_rate_max != 0.0).then_some(p.rotor_rate_max),
+            substeps,
+            target,
+            fault_window: window,
+            terminate_distance: dist,
+            ..EnvConfig::default()
+        }
+        .validated()
     };
     let ok = |p: Params| new(p, 10, [0.0; 3], (1.0, 5.0), 2.0);
     // The rate limits may go down to 1.5 x the hover rates, not below.

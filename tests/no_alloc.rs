@@ -5,6 +5,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use quadcone_gym::analysis::hover_inputs;
+use quadcone_gym::env::disturbances::Disturbances;
 use quadcone_gym::env::{Autoreset, EnvConfig, EnvCore, Mode};
 use quadcone_gym::{Batch, Params};
 
@@ -56,13 +57,33 @@ fn batched_stepping_allocates_nothing() {
 
 #[test]
 fn env_core_stepping_allocates_nothing() {
-    for mode in [Mode::Healthy, Mode::RotorLoss, Mode::FaultInjection] {
-        let params = Params {
-            cone_rate_max: 0.0,
-            rotor_rate_max: 0.0,
-            ..Params::default()
+    // The three v0 modes, and v1 with every scenario part on (delay included).
+    let v1 = EnvConfig {
+        actuators: quadcone_gym::env::config::Actuators {
+            delay_steps: 15,
+            ..EnvConfig::v1().actuators
+        },
+        disturbances: Disturbances {
+            wind_max: 0.1,
+            gust_moment_max: 0.01,
+            ..EnvConfig::v1().disturbances
+        },
+        ..EnvConfig::v1()
+    };
+    let configs = [Mode::Healthy, Mode::RotorLoss, Mode::FaultInjection]
+        .map(|mode| EnvConfig {
+            mode,
+            ..EnvConfig::default()
+        })
+        .into_iter()
+        .chain([v1]);
+    for cfg in configs {
+        let mode = cfg.mode;
+        let cfg = EnvConfig {
+            fault_window: (0.1, 0.5),
+            max_steps: 50,
+            ..cfg
         };
-        let cfg = EnvConfig::new(mode, params, 10, [0.0, 0.0, 1.0], (0.1, 0.5), 50, 2.0, false).unwrap();
         let mut core = EnvCore::new(cfg, 128, 1).unwrap();
         for i in 0..core.len() {
             core.seed(i, i as u64);

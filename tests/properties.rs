@@ -84,8 +84,13 @@ proptest! {
         seed: u64,
         phi in 0.0f64..0.7,
     ) {
-        let params = Params { phi, cone_rate_max: 0.0, rotor_rate_max: 0.0, ..Params::default() };
-        let cfg = EnvConfig::new(mode, params, 10, [0.0, 0.0, 1.0], (0.0, 0.2), 1000, 2.0, false).unwrap();
+        let cfg = EnvConfig {
+            mode,
+            params: Params { phi, ..Params::default() },
+            fault_window: (0.0, 0.2),
+            max_steps: 1000,
+            ..EnvConfig::default()
+        };
         let mut core = EnvCore::new(cfg, 1, 1).unwrap();
         core.seed(0, seed);
         core.reset(0, true);
@@ -97,7 +102,7 @@ proptest! {
             prop_assert!(is_finite(&s.state));
             for k in 0..4 {
                 let (c, w) = (s.out.applied[k], s.out.applied[4 + k]);
-                if s.failed {
+                if s.any_failed() {
                     prop_assert!(w == 0.0 && c >= 0.0, "failed arm {}: ({}, {})", k, c, w);
                 } else {
                     prop_assert!(w >= 10.0 * c.abs(), "arm {}: ({}, {})", k, c, w);
@@ -105,9 +110,9 @@ proptest! {
             }
             // The rotors are failed exactly when the mode says so.
             match mode {
-                Mode::Healthy => prop_assert!(!s.failed),
-                Mode::RotorLoss => prop_assert!(s.failed),
-                Mode::FaultInjection => prop_assert_eq!(s.failed, s.steps > s.fault_step.unwrap()),
+                Mode::Healthy => prop_assert!(!s.any_failed()),
+                Mode::RotorLoss => prop_assert!(s.any_failed()),
+                Mode::FaultInjection => prop_assert_eq!(s.any_failed(), s.steps > s.fault_step.unwrap()),
             }
             if s.done {
                 break;
@@ -124,8 +129,7 @@ proptest! {
     ) {
         // Body rates inside the divergence bound (1e6) about no principal axis: the gyroscopic
         // terms blow up within the step's integration.
-        let params = Params { cone_rate_max: 0.0, rotor_rate_max: 0.0, ..Params::default() };
-        let cfg = EnvConfig::new(Mode::Healthy, params, 10, [0.0; 3], (1.0, 5.0), 0, 2.0, false).unwrap();
+        let cfg = EnvConfig { target: [0.0; 3], ..EnvConfig::default() };
         let mut core = EnvCore::new(cfg, 1, 1).unwrap();
         core.seed(0, seed);
         core.reset(0, true);

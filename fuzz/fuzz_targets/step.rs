@@ -37,12 +37,14 @@ fuzz_target!(|data: &[u8]| {
     }
     // The env core: any finite action is clipped and mapped into eq. 37; non-finite ones are errors.
     let mode = [Mode::Healthy, Mode::RotorLoss, Mode::FaultInjection][(data[0] % 3) as usize];
-    let params = Params {
-        cone_rate_max: 0.0,
-        rotor_rate_max: 0.0,
-        ..Params::default()
+    let base = if data[0] & 16 != 0 { EnvConfig::v1() } else { EnvConfig::default() };
+    let cfg = EnvConfig {
+        mode,
+        fault_window: (0.0, 0.1),
+        max_steps: 20,
+        allow_reverse_cone: data[0] & 8 != 0,
+        ..base
     };
-    let cfg = EnvConfig::new(mode, params, 10, [0.0, 0.0, 1.0], (0.0, 0.1), 20, 2.0, data[0] & 8 != 0).unwrap();
     let mut core = EnvCore::new(cfg, 1, 1).unwrap();
     core.seed(0, data.len() as u64);
     core.reset(0, true);
@@ -55,7 +57,7 @@ fuzz_target!(|data: &[u8]| {
         assert!(is_finite(&s.state));
         for k in 0..4 {
             let (c, w) = (s.out.applied[k], s.out.applied[4 + k]);
-            assert!(is_admissible(c, w, s.failed, data[0] & 8 != 0));
+            assert!(is_admissible(c, w, s.failed()[k], data[0] & 8 != 0));
         }
     } else {
         assert!(result.is_err());

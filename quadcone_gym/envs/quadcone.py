@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import gymnasium as gym
@@ -11,57 +10,20 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from .. import _core
-from .._validate import as_real_array, check_choice, check_real
+from .._validate import as_real_array, check_choice
 
 __all__ = ["MODES", "QuadConeEnv", "make_core", "RESET_OPTIONS"]
 
-MODES = ("healthy", "rotor_loss", "fault_injection")
+MODES = tuple(_core.MODES)
 RESET_OPTIONS = ("perturb",)
 
-#: Keyword arguments of the environment (besides physics parameter overrides).
-ENV_KWARGS = (
-    "mode", "phi", "target", "fault_window", "motor_tau", "cone_motor_tau", "rotor_motor_tau",
-    "terminate_distance", "allow_reverse_cone", "substeps", "render_mode", "render_size",
-)
 
-OBSERVATION_LAYOUT = (
-    ("position_error", 3), ("velocity", 3), ("rotation", 9), ("body_rates", 3),
-    ("sin_cone_angles", 4), ("cos_cone_angles", 4), ("cone_rates", 4), ("rotor_rates", 4),
-    ("rotor_failed", 1),
-)
-
-
-def make_core(num_envs: int, num_threads: int, max_steps: int, *, mode: str = "healthy",
-              phi: float = math.pi / 10, target: Any = (0.0, 0.0, 1.0), fault_window: Any = (1.0, 5.0),
-              motor_tau: float = 0.0, cone_motor_tau: float | None = None,
-              rotor_motor_tau: float | None = None, terminate_distance: float = 2.0,
-              allow_reverse_cone: bool = False, substeps: int = 10, **params: Any) -> Any:
-    """Checks the environment's keyword arguments and builds its Rust core (`_core.EnvCoreHandle`)."""
-    check_choice("mode", mode, MODES)
-    unknown = [k for k in params if k not in _core.PARAMETER_NAMES and k != "body_inertia"]
-    if unknown:
-        raise TypeError(
-            f"unknown keyword argument {unknown[0]!r}; allowed: {', '.join(ENV_KWARGS)}, or a physics "
-            f"parameter: {', '.join(_core.PARAMETER_NAMES)}, body_inertia"
-        )
-    if "mode" in params:  # pragma: no cover - caught by Python's own signature
-        raise TypeError("mode given twice")
-    phi = check_real("phi", phi)  # its range [0, pi/4) is checked with the other parameters, in Rust
-    tgt = as_real_array("target", target, (3,))
-    window = as_real_array("fault_window", fault_window, (2,))
-    motor_tau = check_real("motor_tau", motor_tau, 0.0)
-    cone_tau = motor_tau if cone_motor_tau is None else check_real("cone_motor_tau", cone_motor_tau, 0.0)
-    rotor_tau = motor_tau if rotor_motor_tau is None else check_real("rotor_motor_tau", rotor_motor_tau, 0.0)
-    terminate_distance = check_real("terminate_distance", terminate_distance)
-    if not isinstance(allow_reverse_cone, (bool, np.bool_)):
-        raise TypeError(f"allow_reverse_cone must be a bool, got {allow_reverse_cone!r}")
-    if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 1:
-        raise ValueError(f"substeps = {substeps!r} is invalid: must be an int >= 1")
-    return _core.EnvCoreHandle(
-        mode, num_envs, num_threads, int(substeps), (float(tgt[0]), float(tgt[1]), float(tgt[2])),
-        (float(window[0]), float(window[1])), int(max_steps), terminate_distance,
-        bool(allow_reverse_cone), phi=phi, cone_motor_tau=cone_tau, rotor_motor_tau=rotor_tau, **params,
-    )
+def make_core(num_envs: int, num_threads: int, max_steps: int, **kwargs: Any) -> Any:
+    """Builds the environment's Rust core (`_core.EnvCoreHandle`) from its keyword arguments (`preset`,
+    `mode`, the scenario and the physics parameters). The core checks every one, once: an unknown name or
+    a value of the wrong kind raises `TypeError`, a bad value `ValueError`, each naming the argument, the
+    value and what is allowed."""
+    return _core.EnvCoreHandle(num_envs, num_threads, max_steps, **kwargs)
 
 
 class CoreOwner:
@@ -133,8 +95,9 @@ def open_loop_actions(core: Any) -> NDArray[np.float32]:
 
 
 class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
-    r"""Hover the quad-cone-rotor at a target, with healthy rotors, after losing all four rotor motors,
-    or through that loss mid-flight.
+    r"""Hover the quad-cone-rotor at a target with healthy rotors, after losing rotor motors, or through
+    that loss mid-flight; in `QuadCone-v1`, under the faults, lags, sensor errors, model errors and gusts
+    of a real vehicle.
 
     ## Description
     The quad-cone-rotor (Shen, Ma, Tsuchiya) is a tilt quadrotor: each of its four propellers sits on a
@@ -144,42 +107,48 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     motor has failed. The dynamics are the paper's 8-input Newton-Euler model (eq. 6-27), integrated by
     RK4 at 1 ms in Rust; the policy acts at 100 Hz.
 
-    Modes (`mode`):
-    - `"healthy"`: all motors work; the start is the symmetric hover of Section IV (θ = (0, π, 0, π)).
-    - `"rotor_loss"`: the rotor motors are dead from the first step (ϖ ≡ 0); the start has the cone
-      motors at the open-loop fault-hover rate θ̇_c (eq. 30-33), so the task is to stay up.
-    - `"fault_injection"`: healthy hover until an instant drawn uniformly among the control steps
-      inside `fault_window`, then all four rotor motors die (stuck at ϖ = 0, Prop. 6).
+    Modes (`mode`) say when the faults strike; `failed_rotors` and the other fault options say which:
+    - `"healthy"`: no fault; the start is the symmetric hover of Section IV (θ = (0, π, 0, π)).
+    - `"rotor_loss"`: the faults are present from the first step. Arms whose rotor motor has failed
+      start at the open-loop fault-hover cone rate θ̇_c (eq. 30-33), their cones in phase.
+    - `"fault_injection"`: healthy hover until an instant drawn uniformly among the control steps inside
+      `fault_window`, then the faults strike: failed rotor motors stop at once (ϖ = 0, Prop. 6). With
+      `fault_at_start_probability` p, an episode has its faults from the first step instead, with
+      probability p.
 
     ## Action Space
     `Box(-1, 1, (8,), float32)`: cone-motor commands for arms 1..4, then rotor-motor commands. Finite
     values outside [-1, 1] are clipped; NaN or infinity raise `ValueError` and leave the state unchanged.
-    The mapping to motor rates is linear, then clipped into the admissible region of eq. 37:
+    The mapping to motor rates is linear per arm, then clipped into the admissible region of eq. 37:
 
-    | rotors  | cone rate θ̇_i                        | rotor rate ϖ_i              | eq. 37 clipping        |
-    |---------|---------------------------------------|-----------------------------|------------------------|
-    | healthy | a_i · ϖ_max / 10                      | (a_{4+i} + 1)/2 · ϖ_max     | θ̇_i ∈ [−ϖ_i/10, ϖ_i/10] |
-    | failed  | (a_i + 1)/2 · θ̇_max (speed motors)    | 0                           | θ̇_i ≥ 0 (Fig. 15)      |
+    | arm's rotor | cone rate θ̇_i                        | rotor rate ϖ_i              | eq. 37 clipping        |
+    |-------------|---------------------------------------|-----------------------------|------------------------|
+    | working     | a_i · ϖ_max / 10                      | (a_{4+i} + 1)/2 · ϖ_max     | θ̇_i ∈ [−ϖ_i/10, ϖ_i/10] |
+    | failed      | (a_i + 1)/2 · θ̇_max (speed motor)     | 0                           | θ̇_i ≥ 0 (Fig. 15)      |
 
-    With `allow_reverse_cone=True` the failed-mode cone rate is a_i · θ̇_max (eq. 37 leaves it
+    With `allow_reverse_cone=True` a failed arm's cone rate is a_i · θ̇_max (eq. 37 leaves it
     unrestricted). By default ϖ_max = 2·ϖ_2 of eq. 29 and θ̇_max = 2·θ̇_c of eq. 32-33 (≈ 804 and
-    799 rad/s at φ = π/10), so the zero action commands the fault hover exactly and is within 10 % of
-    the healthy hover. `info["applied_rates"]` holds the eight rates actually applied (rad/s).
+    799 rad/s at φ = π/10, from the nominal parameters), so the zero action commands the fault hover
+    exactly and is within 10 % of the healthy hover. After the fault, a rotor motor of effectiveness
+    η < 1 delivers η·ϖ (θ̇ clipped again into eq. 37) and a stuck cone motor θ̇ = 0. With
+    `action_delay` d, the rates take effect d physics steps (1 ms each) after the step that commanded
+    them. `info["applied_rates"]` holds the eight rates applied at the end of the step (rad/s).
 
     ## Observation Space
-    `Box(35,)`, float32; every entry is clipped into the bounds below.
+    `Box`, float32; every entry is clipped into the bounds below. `QuadCone-v0` (`observation="v0"`),
+    35 entries:
 
-    | index | observation                                   | unit  | bounds                   |
-    |-------|-----------------------------------------------|-------|--------------------------|
-    | 0-2   | position − target (world, Z up)               | m     | ±2·terminate_distance    |
-    | 3-5   | velocity (world)                              | m/s   | ±20                      |
-    | 6-14  | rotation matrix body→world, row-major         | -     | [-1, 1]                  |
-    | 15-17 | body rates p, q, r                            | rad/s | ±50                      |
-    | 18-21 | sin θ_1..4 (cone angles)                      | -     | [-1, 1]                  |
-    | 22-25 | cos θ_1..4                                    | -     | [-1, 1]                  |
-    | 26-29 | applied cone rates / θ̇_max                    | -     | [-1, 1]                  |
-    | 30-33 | applied rotor rates / ϖ_max                   | -     | [0, 1]                   |
-    | 34    | rotor motors failed (1) or healthy (0)        | -     | [0, 1]                   |
+{v0_table}
+
+    `QuadCone-v1` (`observation="v1"`), 38 entries: the motor rates as the motors' speed sensors report
+    them (they lag the commands when the motors lag), and a fault flag per arm:
+
+{v1_table}
+
+    With sensor noise, each group (position, velocity, attitude, body rates, cone angles, motor rates)
+    gets fresh Gaussian noise every step and a constant bias drawn per episode, from the env's own
+    generator; the attitude error is a small rotation about the body axes. Reward, termination and
+    `info["distance"]` always use the true state.
 
     ## Rewards
     Per step: `r = 1 − ‖p − p_target‖ − 0.1‖v‖ − 0.02‖ω_B‖ − 0.5(1 − cos tilt)`, tilt being the angle
@@ -189,10 +158,12 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ## Starting State
     Drawn from the seed of `reset(seed=...)` by a per-environment Rust generator: position target ±0.1 m
     per axis, velocity ±0.1 m/s per axis, roll and pitch ±5°, yaw ±10°, body rates ±0.1 rad/s, cone
-    angles nominal ±0.05 rad (nominal (0, π, 0, π) with healthy rotors; in `rotor_loss`, a common
-    phase uniform in [0, 2π)), all uniform. Motor rates start at the nominal hover (eq. 28-29, or
-    θ̇_c with failed rotors). `reset(options={"perturb": False})` gives the nominal start exactly
-    (at the target, level, at rest, phase 0).
+    angles nominal ±0.05 rad (nominal (0, π, 0, π) for working rotors; for rotors failed from the start,
+    a common phase uniform in [0, 2π)), all uniform. Motor rates start at the nominal hover (eq. 28-29,
+    or θ̇_c for failed rotors). `reset(options={"perturb": False})` gives the nominal start exactly (at
+    the target, level, at rest, phase 0). Then the episode's scenario is drawn, each part only when it
+    is switched on: the fault pattern, the vehicle's parameters, the motor time constants, the sensor
+    bias, the wind and the gusts. They are in `info["scenario"]` after `reset`.
 
     ## Episode End
     Termination: the distance to the target exceeds `terminate_distance` (default 2 m), or the state
@@ -203,44 +174,37 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ## Arguments
     ```python
     import gymnasium as gym
-    import quadcone_gym  # registers QuadCone-v0
+    import quadcone_gym  # registers QuadCone-v0 and QuadCone-v1
     env = gym.make("QuadCone-v0", mode="rotor_loss", render_mode="rgb_array")
+    env = gym.make("QuadCone-v1")                      # the realistic preset
+    env = gym.make("QuadCone-v1", gust_max=0.0)        # ... without gusts
+    env = gym.make("QuadCone-v0", failed_rotors=[1, 3], mode="fault_injection")
     ```
 
-    | argument             | default          | meaning                                                     |
-    |----------------------|------------------|-------------------------------------------------------------|
-    | `mode`               | `"healthy"`      | `"healthy"`, `"rotor_loss"` or `"fault_injection"`          |
-    | `phi`                | π/10             | cone angle φ [rad], in [0, π/4)                             |
-    | `target`             | (0, 0, 1)        | target position [m]                                         |
-    | `fault_window`       | (1.0, 5.0)       | window of the fault instant [s] (`fault_injection`)         |
-    | `motor_tau`          | 0.0              | first-order time constant of all motors [s]; 0 = ideal      |
-    | `cone_motor_tau`     | `motor_tau`      | cone motors' time constant [s]                              |
-    | `rotor_motor_tau`    | `motor_tau`      | rotor motors' time constant [s]                             |
-    | `terminate_distance` | 2.0              | termination distance from the target [m]                    |
-    | `allow_reverse_cone` | False            | failed rotors: cone motors may also spin backwards          |
-    | `substeps`           | 10               | 1 ms physics steps per control step                         |
-    | `render_mode`        | None             | `"rgb_array"` or `"human"`                                  |
-    | `render_size`        | (480, 480)       | image width and height [px]                                 |
-    | any physics field    | Fig. 9           | e.g. `mass`, `k_f`, `dt`, `cone_rate_max` (see `default_params()`) |
+    Every keyword below is checked once, in the Rust core: an unknown name or a value of the wrong kind
+    raises `TypeError`, a bad value `ValueError`, each naming the argument. v0 is `preset="v0"` with its
+    defaults; v1 is `preset="v1"`, whose values are in the last column. Any keyword overrides the preset.
+
+{arguments_table}
 
     ## Version History
-    - v0: initial release.
+    - v1: the scenario model: faults per arm (any pattern, drawn per episode; partial loss of a rotor
+      motor; stuck cone motors), first-order motor lag drawn per episode, actuation delay, sensor noise
+      and bias, domain randomisation of mass, inertia, k_f, k_m and arm length, wind and gusts; the
+      observation with measured motor rates and a fault flag per arm (38 entries).
+    - v0: initial release; frozen: its spaces, defaults and trajectories stay bitwise as released.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 100}
 
-    def __init__(self, mode: str = "healthy", render_mode: str | None = None,
+    def __init__(self, mode: str | None = None, render_mode: str | None = None,
                  render_size: tuple[int, int] = (480, 480), **kwargs: Any) -> None:
-        for k in kwargs:
-            if k not in ENV_KWARGS and k not in _core.PARAMETER_NAMES and k != "body_inertia":
-                raise TypeError(
-                    f"QuadConeEnv got an unknown keyword argument {k!r}; allowed: {', '.join(ENV_KWARGS)}, "
-                    f"or a physics parameter: {', '.join(_core.PARAMETER_NAMES)}, body_inertia"
-                )
         if render_mode is not None:
             check_choice("render_mode", render_mode, tuple(self.metadata["render_modes"]))
-        self._build_core(1, 1, 0, dict(kwargs, mode=mode))
-        self.mode = mode
+        if mode is not None:
+            kwargs["mode"] = mode
+        self._build_core(1, 1, 0, kwargs)
+        self.mode = self._core.mode
         self.render_mode = render_mode
         self.render_size = (int(render_size[0]), int(render_size[1]))
         self.observation_space = observation_space(self._core)  # type: ignore[assignment]
@@ -319,3 +283,51 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+
+
+def _fmt(v: Any) -> str:
+    """A keyword's value as the docstring shows it."""
+    if isinstance(v, bool) or v is None:
+        return str(v)
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    if isinstance(v, tuple):
+        return "(" + ", ".join(_fmt(x) for x in v) + ")"
+    if isinstance(v, str):
+        return f'"{v}"'
+    return str(v)
+
+
+def _observation_table(core: Any) -> str:
+    """The observation layout of a core as a Markdown table (from the Rust layout and bounds)."""
+    low, high = core.observation_bounds()
+    lines = ["| index | observation | unit | bounds |", "|-------|-------------|------|--------|"]
+    for name, start, length, meaning, unit in core.observation_layout():
+        index = str(start) if length == 1 else f"{start}-{start + length - 1}"
+        bounds = "±2·terminate_distance" if name == "position_error" else f"[{low[start]:g}, {high[start]:g}]"
+        lines.append(f"| {index} | {meaning} (`{name}`) | {unit} | {bounds} |")
+    return "\n".join("    " + line for line in lines)
+
+
+def _arguments_table() -> str:
+    """Every keyword argument with its unit, meaning and v0/v1 defaults (from the Rust core)."""
+    v0 = _core.EnvCoreHandle(1, 1, 0).config()
+    v1 = _core.EnvCoreHandle(1, 1, 0, preset="v1").config()
+    lines = ["| argument | unit | meaning | v0 default | v1 default |", "|---|---|---|---|---|"]
+    for name, unit, meaning in _core.ENV_KEYWORDS:
+        d0 = "v0" if name == "preset" else _fmt(v0.get(name))
+        d1 = "v1" if name == "preset" else _fmt(v1.get(name))
+        lines.append(f"| `{name}` | {unit} | {meaning} | {d0} | {d1} |")
+    lines.append("| `render_mode` | - | `\"rgb_array\"` or `\"human\"` | None | None |")
+    lines.append("| `render_size` | px | image width and height | (480, 480) | (480, 480) |")
+    lines.append("| any physics field | | e.g. `mass`, `k_f`, `dt`, `cone_rate_max` (see `default_params()`); nominal "
+                 "values that randomisation draws around | Fig. 9 | Fig. 9 |")
+    return "\n".join("    " + line for line in lines)
+
+
+if QuadConeEnv.__doc__:
+    QuadConeEnv.__doc__ = (
+        QuadConeEnv.__doc__.replace("{v0_table}", _observation_table(_core.EnvCoreHandle(1, 1, 0)))
+        .replace("{v1_table}", _observation_table(_core.EnvCoreHandle(1, 1, 0, preset="v1")))
+        .replace("{arguments_table}", _arguments_table())
+    )

@@ -1,0 +1,292 @@
+//! The core of the `QuadCone-v0` and `QuadCone-v1` environments for N environments stepped in one
+//! call: the task configuration and its presets (`config`), faults per arm (`faults`), the action
+//! mapping with the admissible-region clipping of eq. 37 and the actuation delay (`action`), sensors
+//! (`sensors`), domain randomisation (`randomize`), wind and gusts (`disturbances`), the start
+//! (`reset`), observation and reward (`observe`), and the per-environment state and its snapshots
+//! (`slot`). The Python `QuadConeEnv` is the N = 1 case of this code, the vector envs the N > 1 case.
+//!
+//! Every random draw (the start, the fault pattern and instant, the episode's parameters, sensor noise,
+//! gusts) comes from a per-environment ChaCha12 generator (the engine of rand's `StdRng`) seeded from
+//! the seed given to reset; its stream position is part of an environment's snapshot, so a restored
+//! copy continues exactly.
+
+pub mod action;
+pub mod config;
+pub mod disturbances;
+pub mod faults;
+pub mod observe;
+pub mod randomize;
+pub mod reset;
+pub mod sensors;
+pub mod slot;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha12Rng;
+
+use crate::batch::Workers;
+use crate::model::{External, Inputs, Model, ROTOR_RATE};
+use crate::params::Error;
+
+pub use action::{map_action, nominal_rates, ACT_LEN};
+pub use config::{Autoreset, EnvConfig, Mode, Value};
+pub use observe::{
+    distance, observe, reward_terms, ObservationLayout, DIVERGENCE_BOUND, N_TERMS, OBS_LEN_V0, OBS_MAX, RATE_BOUND,
+    REWARD_TERMS, VEL_BOUND,
+};
+pub use slot::{FinalInfo, Slot, StepOut};
+
+use action::delay_segments;
+use observe::{diverged, observed_motor_rates};
+use reset::reset_slot;
+use slot::{Snapshot, SNAPSHOT_FORMAT, SNAPSHOT_VERSION};
+
+/// The environments of a batch, their nominal model and their worker threads.
+pub struct EnvCore {
+    cfg: EnvConfig,
+    model: Model,
+    slots: Vec<Slot>,
+    workers: Workers,
+}
+
+impl EnvCore {
+    /// Validates `cfg` and builds `n` environments on `threads` worker threads.
+    pub fn new(cfg: EnvConfig, n: usize, threads: usize) -> Result<Self, Error> {
+        if n == 0 {
+            return Err(Error::invalid("num_envs", n, "must be >= 1"));
+        }
+        let cfg = cfg.validated()?;
+        let model = Model::new(cfg.params)?;
+        Ok(EnvCore {
+            slots: (0..n as u64).map(|i| Slot::new(i, &model)).collect(),
+            cfg,
+            model,
+            workers: Workers::new(threads)?,
+        })
+    }
+
+    pub fn config(&self) -> &EnvConfig {
+        &self.cfg
+    }
+
+    /// The nominal vehicle's model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    pub fn slots(&self) -> &[Slot] {
+        &self.slots
+    }
+
+    pub fn slots_mut(&mut self) -> &mut [Slot] {
+        &mut self.slots
+    }
+
+    pub fn len(&self) -> usize {
+        self.slots.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.slots.is_empty()
+    }
+
+    /// Every slot, serialised (a versioned JSON document).
+    pub fn snapshot(&self) -> Vec<u8> {
+        let s = Snapshot {
+            format: SNAPSHOT_FORMAT.to_string(),
+            version: SNAPSHOT_VERSION,
+            slots: self.slots.iter().map(Slot::record).collect(),
+        };
+        serde_json::to_vec(&s).expect("a snapshot serialises")
+    }
+
+    /// Restores every slot from [`EnvCore::snapshot`] bytes of a core of the same size; nothing
+    /// changes on error.
+    pub fn restore(&mut self, bytes: &[u8]) -> Result<(), Error> {
+        let s: Snapshot = serde_json::from_slice(bytes).map_err(|e| {
+            Error::invalid(
+                "snapshot",
+                format!("{} bytes", bytes.len()),
+                format!("not a snapshot: {e}"),
+            )
+        })?;
+        if s.format != SNAPSHOT_FORMAT || s.version != SNAPSHOT_VERSION {
+            return Err(Error::invalid(
+                "snapshot",
+                format!("{:?} version {}", s.format, s.version),
+                format!("need {SNAPSHOT_FORMAT:?} version {SNAPSHOT_VERSION}"),
+            ));
+        }
+        if s.slots.len() != self.slots.len() {
+            return Err(Error::invalid(
+                "snapshot",
+                format!("{} envs", s.slots.len()),
+                format!("need {} envs", self.slots.len()),
+            ));
+        }
+        let mut slots = self.slots.clone();
+        for (slot, r) in slots.iter_mut().zip(&s.slots) {
+            slot.restore(r)?;
+        }
+        self.slots = slots;
+        Ok(())
+    }
+
+    /// Re-seeds environment `i`'s generator.
+    pub fn seed(&mut self, i: usize, seed: u64) {
+        self.slots[i].rng = ChaCha12Rng::seed_from_u64(seed);
+    }
+
+    /// Resets environment `i`, drawing its start (or the nominal start when `perturb` is false).
+    pub fn reset(&mut self, i: usize, perturb: bool) {
+        reset_slot(&self.cfg, &self.model, &mut self.slots[i], perturb);
+    }
+
+    /// Maps one action in [−1, 1]⁸ to motor rates inside eq. 37, given which rotor motors have failed.
+    pub fn map_action(&self, action: &[f64; ACT_LEN], failed: [bool; 4]) -> Inputs {
+        map_action(&self.cfg, action, failed)
+    }
+
+    /// Checks an N × 8 action array: the right length and every entry finite.
+    pub fn check_actions(&self, actions: &[f32]) -> Result<(), Error> {
+        let expected = self.slots.len() * ACT_LEN;
+        if actions.len() != expected {
+            return Err(Error::invalid(
+                "action",
+                format!("{} values", actions.len()),
+                format!("need {expected} (num_envs x 8)"),
+            ));
+        }
+        if let Some(i) = actions.iter().position(|a| !a.is_finite()) {
+            return Err(Error::invalid(
+                "action",
+                format!("{} at index {i}", actions[i]),
+                "must be finite (out-of-range finite values are clipped to [-1, 1])",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Steps every environment with its row of `actions` (N × 8, each entry clipped to [−1, 1]).
+    /// Nothing changes if the actions are rejected.
+    pub fn step(&mut self, actions: &[f32], autoreset: Autoreset) -> Result<(), Error> {
+        self.check_actions(actions)?;
+        let cfg = &self.cfg;
+        let model = &self.model;
+        let rows: &[[f32; ACT_LEN]] = as_rows(actions);
+        self.workers.for_each(&mut self.slots, rows, |slot, a| {
+            step_slot(cfg, model, slot, a, autoreset)
+        });
+        Ok(())
+    }
+}
+
+fn as_rows(actions: &[f32]) -> &[[f32; ACT_LEN]] {
+    let (rows, rest) = actions.as_chunks::<ACT_LEN>();
+    debug_assert!(rest.is_empty());
+    rows
+}
+
+/// The fault strikes: failed rotor motors stop at once (Prop. 6: stuck at ϖ = 0; their cone motors
+/// become speed motors), stuck cone motors stop.
+fn strike(cfg: &EnvConfig, slot: &mut Slot) {
+    slot.faults.active = true;
+    for k in 0..4 {
+        if slot.faults.pending[k] {
+            slot.state[ROTOR_RATE + k] = 0.0;
+        }
+        if cfg.faults.stuck_cones[k] {
+            slot.state[crate::model::CONE_RATE + k] = 0.0;
+        }
+    }
+}
+
+/// Integrates one control step: the commands through the delay line and the faults, under the
+/// episode's external force and moment; returns the rates applied at the end of the step.
+fn integrate(cfg: &EnvConfig, slot: &mut Slot, command: &Inputs) -> Inputs {
+    let ext = if cfg.disturbances.is_active() {
+        slot.weather.at((slot.steps as f64 + 0.5) * cfg.control_dt())
+    } else {
+        External::NONE
+    };
+    let d = cfg.actuators.delay_steps;
+    if d == 0 {
+        let u = faults::apply(&cfg.faults, &slot.faults, command, cfg.allow_reverse_cone);
+        slot.model.step_external(&mut slot.state, &u, cfg.substeps, &ext);
+        return u;
+    }
+    slot.delay.push(*command);
+    let mut last = *command;
+    for (age, n) in delay_segments(d, cfg.substeps) {
+        if n > 0 {
+            last = faults::apply(&cfg.faults, &slot.faults, slot.delay.back(age), cfg.allow_reverse_cone);
+            slot.model.step_external(&mut slot.state, &last, n, &ext);
+        }
+    }
+    last
+}
+
+fn step_slot(cfg: &EnvConfig, model: &Model, slot: &mut Slot, action: &[f32; ACT_LEN], autoreset: Autoreset) {
+    if slot.done && autoreset == Autoreset::NextStep {
+        reset_slot(cfg, model, slot, true);
+        return;
+    }
+    slot.out.reset = false;
+    if slot.fault_step == Some(slot.steps) && !slot.faults.active {
+        strike(cfg, slot);
+    }
+    let failed = slot.faults.failed();
+    let mut a = [0.0f64; ACT_LEN];
+    for k in 0..ACT_LEN {
+        a[k] = action[k] as f64;
+    }
+    let command = map_action(cfg, &a, failed);
+    let before = slot.state;
+    let u = integrate(cfg, slot, &command);
+    slot.steps += 1;
+    slot.out.applied = u;
+    if diverged(&slot.state) {
+        // A non-finite state never reaches an observation: keep the last finite one and terminate.
+        slot.state = before;
+        let out = &mut slot.out;
+        out.diverged = true;
+        out.terminated = true;
+        out.truncated = false;
+        out.reward = 0.0;
+        out.terms = [0.0; N_TERMS];
+    } else {
+        let sensed = cfg.sensors.sense(
+            &slot.state,
+            &observed_motor_rates(cfg, &slot.state, &u),
+            &slot.bias,
+            &mut slot.rng,
+        );
+        let out = &mut slot.out;
+        out.diverged = false;
+        out.terms = reward_terms(cfg, &slot.state);
+        out.reward = out.terms.iter().sum();
+        out.terminated = distance(cfg, &slot.state) > cfg.terminate_distance;
+        out.truncated = !out.terminated && cfg.max_steps > 0 && slot.steps >= cfg.max_steps;
+        out.obs = observe(cfg, &sensed, failed);
+    }
+    slot.done = slot.out.terminated || slot.out.truncated;
+    if slot.done && autoreset == Autoreset::SameStep {
+        let kept = slot.out;
+        let final_info = FinalInfo {
+            terminated: kept.terminated,
+            truncated: kept.truncated,
+            diverged: kept.diverged,
+            steps: slot.steps,
+        };
+        reset_slot(cfg, model, slot, true);
+        let out = &mut slot.out;
+        out.final_obs = kept.obs;
+        out.final_info = final_info;
+        out.reward = kept.reward;
+        out.terms = kept.terms;
+        out.terminated = kept.terminated;
+        out.truncated = kept.truncated;
+        out.diverged = kept.diverged;
+        out.applied = kept.applied;
+        out.reset = true;
+    }
+}

@@ -1,0 +1,72 @@
+//! Domain randomisation: per-episode draws of the vehicle's parameters around their nominal values.
+
+use rand::Rng;
+use rand_chacha::ChaCha12Rng;
+
+use crate::params::{Error, Params};
+
+use super::config::Actuators;
+
+/// Relative half-widths of the uniform per-episode draws around the nominal values: a value v becomes
+/// v·(1 + u), u uniform in [−r, r] (default: all 0, no randomisation; v1: ±15 % on mass, inertia,
+/// k_f and k_m).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Randomization {
+    /// Total mass m.
+    pub mass: f64,
+    /// Each principal body inertia, drawn independently.
+    pub inertia: f64,
+    /// Thrust coefficient k_f.
+    pub k_f: f64,
+    /// Drag-moment coefficient k_m.
+    pub k_m: f64,
+    /// Arm length L.
+    pub arm_length: f64,
+}
+
+impl Randomization {
+    pub fn is_active(&self) -> bool {
+        [self.mass, self.inertia, self.k_f, self.k_m, self.arm_length]
+            .iter()
+            .any(|r| *r > 0.0)
+    }
+
+    pub fn validate(&self) -> Result<(), Error> {
+        let fields = [
+            ("randomize_mass", self.mass),
+            ("randomize_inertia", self.inertia),
+            ("randomize_k_f", self.k_f),
+            ("randomize_k_m", self.k_m),
+            ("randomize_arm_length", self.arm_length),
+        ];
+        for (name, r) in fields {
+            if !(0.0..1.0).contains(&r) {
+                return Err(Error::invalid(name, r, "must lie in [0, 1) (a relative half-width)"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The episode's parameters: the nominal ones with the randomised fields drawn, then the motor time
+    /// constants drawn from `actuators.motor_tau_range` if set. Draws only for what is switched on.
+    pub fn draw(&self, nominal: &Params, actuators: &Actuators, rng: &mut ChaCha12Rng) -> Params {
+        let mut p = *nominal;
+        let mut scale = |r: f64, v: &mut f64| {
+            if r > 0.0 {
+                *v *= 1.0 + rng.random_range(-r..=r);
+            }
+        };
+        scale(self.mass, &mut p.mass);
+        for v in p.body_inertia.iter_mut() {
+            scale(self.inertia, v);
+        }
+        scale(self.k_f, &mut p.k_f);
+        scale(self.k_m, &mut p.k_m);
+        scale(self.arm_length, &mut p.arm_length);
+        if let Some((lo, hi)) = actuators.motor_tau_range {
+            p.cone_motor_tau = rng.random_range(lo..=hi);
+            p.rotor_motor_tau = rng.random_range(lo..=hi);
+        }
+        p
+    }
+}

@@ -1,0 +1,126 @@
+//! Sensor model: Gaussian noise per group of measured quantities, and a constant bias per episode,
+//! both drawn from the environment's own generator. Only the observation is sensed: reward,
+//! termination and `info["distance"]` use the true state.
+
+use nalgebra::{Rotation3, UnitQuaternion, Vector3};
+use rand::Rng;
+use rand_chacha::ChaCha12Rng;
+use rand_distr::StandardNormal;
+
+use crate::model::{attitude, Inputs, State, CONE_ANGLE, POS, RATES, VEL};
+use crate::params::Error;
+
+/// The sensor groups, in the order of [`Sensors::noise`] and [`Sensors::bias`].
+pub const SENSOR_GROUPS: [&str; 6] = [
+    "position",
+    "velocity",
+    "attitude",
+    "body_rates",
+    "cone_angles",
+    "motor_rates",
+];
+
+/// Units of the groups' standard deviations.
+pub const SENSOR_UNITS: [&str; 6] = ["m", "m/s", "rad", "rad/s", "rad", "rad/s"];
+
+/// Number of measured components per group (attitude: a small rotation about the body axes).
+const SIZES: [usize; 6] = [3, 3, 3, 3, 4, 8];
+const OFFSETS: [usize; 6] = [0, 3, 6, 9, 12, 16];
+/// Number of measured components in all.
+pub const N_SENSED: usize = 24;
+
+/// Standard deviations of the noise (fresh every control step) and of the bias (drawn once per
+/// episode), per group of [`SENSOR_GROUPS`] (default: all zero, exact sensing).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sensors {
+    pub noise: [f64; 6],
+    pub bias: [f64; 6],
+}
+
+impl Sensors {
+    /// `QuadCone-v1`'s sensors: motion capture for position (2 mm) and velocity (1 cm/s), an attitude
+    /// estimate of 0.005 rad (0.3°), a MEMS gyro of 0.02 rad/s with a 0.005 rad/s bias per episode,
+    /// cone-motor encoders of 0.005 rad and motor-speed telemetry of 2 rad/s.
+    pub fn v1() -> Self {
+        Sensors {
+            noise: [0.002, 0.01, 0.005, 0.02, 0.005, 2.0],
+            bias: [0.0, 0.0, 0.0, 0.005, 0.0, 0.0],
+        }
+    }
+
+    pub fn is_active(&self) -> bool {
+        self.noise.iter().chain(&self.bias).any(|s| *s > 0.0)
+    }
+
+    pub fn validate(&self) -> Result<(), Error> {
+        for (g, name) in SENSOR_GROUPS.iter().enumerate() {
+            for (what, v) in [("noise", self.noise[g]), ("bias", self.bias[g])] {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(Error::invalid(format!("{what}_{name}"), v, "must be finite and >= 0"));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The episode's bias, one value per measured component.
+    pub fn draw_bias(&self, rng: &mut ChaCha12Rng) -> [f64; N_SENSED] {
+        let mut b = [0.0; N_SENSED];
+        for g in 0..6 {
+            if self.bias[g] > 0.0 {
+                for v in &mut b[OFFSETS[g]..OFFSETS[g] + SIZES[g]] {
+                    *v = self.bias[g] * rng.sample::<f64, _>(StandardNormal);
+                }
+            }
+        }
+        b
+    }
+
+    /// What the sensors report of the true state `y` and the motor rates `motor` (the commands in
+    /// v0's layout, the motors' actual rates in v1's): the episode's `bias` plus fresh noise.
+    pub fn sense(&self, y: &State, motor: &Inputs, bias: &[f64; N_SENSED], rng: &mut ChaCha12Rng) -> Sensed {
+        let mut out = Sensed {
+            state: *y,
+            rotation: attitude(y).to_rotation_matrix(),
+            motor: *motor,
+        };
+        if !self.is_active() {
+            return out;
+        }
+        let mut e = *bias;
+        for g in 0..6 {
+            if self.noise[g] > 0.0 {
+                for v in &mut e[OFFSETS[g]..OFFSETS[g] + SIZES[g]] {
+                    *v += self.noise[g] * rng.sample::<f64, _>(StandardNormal);
+                }
+            }
+        }
+        for k in 0..3 {
+            out.state[POS + k] += e[k];
+            out.state[VEL + k] += e[3 + k];
+            out.state[RATES + k] += e[9 + k];
+        }
+        let tilt = Vector3::new(e[6], e[7], e[8]);
+        if tilt != Vector3::zeros() {
+            out.rotation = (attitude(y) * UnitQuaternion::from_scaled_axis(tilt)).to_rotation_matrix();
+        }
+        for k in 0..4 {
+            out.state[CONE_ANGLE + k] += e[12 + k];
+        }
+        for k in 0..8 {
+            out.motor[k] += e[16 + k];
+        }
+        out
+    }
+}
+
+/// The sensed quantities the observation is built from.
+#[derive(Debug, Clone, Copy)]
+pub struct Sensed {
+    /// The state as measured (position, velocity, body rates and cone angles with their errors).
+    pub state: State,
+    /// The measured attitude, body→world.
+    pub rotation: Rotation3<f64>,
+    /// The measured motor rates [rad/s].
+    pub motor: Inputs,
+}

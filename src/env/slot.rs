@@ -1,0 +1,306 @@
+//! One environment of a batch (its state, generator, counters, episode draws and last outputs), and its
+//! versioned serialisation for snapshots (pickling, deep copies).
+
+use nalgebra::Vector3;
+use rand::SeedableRng;
+use rand_chacha::ChaCha12Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::model::{is_finite, rest_state, Inputs, Model, State, STATE_LEN};
+use crate::params::{Error, Params, SCALAR_FIELDS};
+
+use super::action::{DelayLine, MAX_DELAY_CONTROL_STEPS};
+use super::disturbances::{Gust, Weather, MAX_GUSTS};
+use super::faults::ArmFaults;
+use super::observe::{N_TERMS, OBS_MAX};
+use super::sensors::N_SENSED;
+
+/// Results of the last step (or reset) of one environment.
+#[derive(Debug, Clone, Copy)]
+pub struct StepOut {
+    /// The observation; its first `obs_len()` entries are used.
+    pub obs: [f32; OBS_MAX],
+    pub reward: f64,
+    pub terms: [f64; N_TERMS],
+    pub terminated: bool,
+    pub truncated: bool,
+    pub diverged: bool,
+    /// Motor rates applied at the end of the step, after mapping, eq. 37, faults and delay [rad/s].
+    pub applied: Inputs,
+    /// With same-step autoreset: whether this step reset the environment, and the terminal observation.
+    pub reset: bool,
+    pub final_obs: [f32; OBS_MAX],
+    pub final_info: FinalInfo,
+}
+
+/// What a finished episode's last step reported, kept across a same-step autoreset.
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, PartialEq)]
+pub struct FinalInfo {
+    pub terminated: bool,
+    pub truncated: bool,
+    pub diverged: bool,
+    pub steps: u32,
+}
+
+/// One environment of a batch.
+#[derive(Debug, Clone)]
+pub struct Slot {
+    pub state: State,
+    pub(super) rng: ChaCha12Rng,
+    pub steps: u32,
+    /// Control step at which the faults strike (`FaultInjection`), if any.
+    pub fault_step: Option<u32>,
+    /// Which rotor motors fail, and whether the fault has struck.
+    pub faults: ArmFaults,
+    /// Whether the episode has ended and awaits a reset.
+    pub done: bool,
+    pub out: StepOut,
+    /// This episode's parameters (the nominal ones unless randomised) and their model.
+    pub params: Params,
+    pub(super) model: Model,
+    /// This episode's sensor bias, wind and gusts, and the commands in the actuation delay line.
+    pub bias: [f64; N_SENSED],
+    pub weather: Weather,
+    pub(super) delay: DelayLine,
+}
+
+impl Slot {
+    pub(super) fn new(seed: u64, nominal: &Model) -> Self {
+        Slot {
+            state: rest_state(),
+            rng: ChaCha12Rng::seed_from_u64(seed),
+            steps: 0,
+            fault_step: None,
+            faults: ArmFaults::default(),
+            done: true,
+            out: StepOut {
+                obs: [0.0; OBS_MAX],
+                reward: 0.0,
+                terms: [0.0; N_TERMS],
+                terminated: false,
+                truncated: false,
+                diverged: false,
+                applied: [0.0; 8],
+                reset: false,
+                final_obs: [0.0; OBS_MAX],
+                final_info: FinalInfo::default(),
+            },
+            params: *nominal.params(),
+            model: nominal.clone(),
+            bias: [0.0; N_SENSED],
+            weather: Weather::default(),
+            delay: DelayLine::filled([0.0; 8]),
+        }
+    }
+
+    /// Which rotor motors have failed now.
+    pub fn failed(&self) -> [bool; 4] {
+        self.faults.failed()
+    }
+
+    /// Whether any rotor motor has failed.
+    pub fn any_failed(&self) -> bool {
+        self.faults.any_failed()
+    }
+
+    /// The model of this episode's vehicle.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+}
+
+/// Snapshot format name and version: bump the version whenever [`SlotRecord`] changes.
+pub const SNAPSHOT_FORMAT: &str = "quadcone-gym env snapshot";
+pub const SNAPSHOT_VERSION: u32 = 1;
+
+/// A whole batch's snapshot, as serialised (JSON; every float as its bit pattern, so it round-trips
+/// exactly).
+#[derive(Debug, Serialize, Deserialize)]
+pub struct Snapshot {
+    pub format: String,
+    pub version: u32,
+    pub slots: Vec<SlotRecord>,
+}
+
+/// One slot, as serialised.
+#[derive(Debug, Serialize, Deserialize)]
+pub struct SlotRecord {
+    rng: ChaCha12Rng,
+    state: Vec<u64>,
+    steps: u32,
+    fault_step: Option<u32>,
+    pending: [bool; 4],
+    active: bool,
+    done: bool,
+    reward: u64,
+    terms: Vec<u64>,
+    obs: Vec<u32>,
+    applied: Vec<u64>,
+    terminated: bool,
+    truncated: bool,
+    diverged: bool,
+    reset: bool,
+    final_obs: Vec<u32>,
+    final_info: FinalInfo,
+    /// The scalar parameters in the order of [`SCALAR_FIELDS`], then the body inertia.
+    params: Vec<u64>,
+    bias: Vec<u64>,
+    /// Wind, then per gust: onset, duration, force, moment.
+    weather: Vec<u64>,
+    delay: Vec<u64>,
+    delay_head: usize,
+}
+
+fn bits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+fn bits32(v: &[f32]) -> Vec<u32> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+fn floats<const N: usize>(field: &str, v: &[u64]) -> Result<[f64; N], Error> {
+    if v.len() != N {
+        return Err(Error::invalid(
+            "snapshot",
+            format!("{} values for {field}", v.len()),
+            format!("need {N}"),
+        ));
+    }
+    Ok(std::array::from_fn(|k| f64::from_bits(v[k])))
+}
+
+fn floats32<const N: usize>(field: &str, v: &[u32]) -> Result<[f32; N], Error> {
+    if v.len() != N {
+        return Err(Error::invalid(
+            "snapshot",
+            format!("{} values for {field}", v.len()),
+            format!("need {N}"),
+        ));
+    }
+    Ok(std::array::from_fn(|k| f32::from_bits(v[k])))
+}
+
+fn params_bits(p: &Params) -> Vec<u64> {
+    let mut q = *p;
+    let mut out: Vec<u64> = SCALAR_FIELDS
+        .iter()
+        .map(|n| q.scalar_mut(n).expect("listed field").to_bits())
+        .collect();
+    out.extend(p.body_inertia.iter().map(|v| v.to_bits()));
+    out
+}
+
+fn params_from_bits(v: &[u64]) -> Result<Params, Error> {
+    let n = SCALAR_FIELDS.len();
+    if v.len() != n + 3 {
+        return Err(Error::invalid(
+            "snapshot",
+            format!("{} parameter values", v.len()),
+            format!("need {}", n + 3),
+        ));
+    }
+    let mut p = Params::default();
+    for (k, name) in SCALAR_FIELDS.iter().enumerate() {
+        *p.scalar_mut(name).expect("listed field") = f64::from_bits(v[k]);
+    }
+    p.body_inertia = std::array::from_fn(|k| f64::from_bits(v[n + k]));
+    Ok(p)
+}
+
+impl Slot {
+    pub fn record(&self) -> SlotRecord {
+        let mut weather = bits(self.weather.wind.as_slice());
+        for g in &self.weather.gusts {
+            weather.extend(bits(&[g.onset, g.duration]));
+            weather.extend(bits(g.force.as_slice()));
+            weather.extend(bits(g.moment.as_slice()));
+        }
+        let (history, head) = self.delay.as_slice();
+        SlotRecord {
+            rng: self.rng.clone(),
+            state: bits(&self.state),
+            steps: self.steps,
+            fault_step: self.fault_step,
+            pending: self.faults.pending,
+            active: self.faults.active,
+            done: self.done,
+            reward: self.out.reward.to_bits(),
+            terms: bits(&self.out.terms),
+            obs: bits32(&self.out.obs),
+            applied: bits(&self.out.applied),
+            terminated: self.out.terminated,
+            truncated: self.out.truncated,
+            diverged: self.out.diverged,
+            reset: self.out.reset,
+            final_obs: bits32(&self.out.final_obs),
+            final_info: self.out.final_info,
+            params: params_bits(&self.params),
+            bias: bits(&self.bias),
+            weather,
+            delay: history.iter().flat_map(|u| bits(u)).collect(),
+            delay_head: head,
+        }
+    }
+
+    /// Restores a slot from its record; the episode's model is rebuilt from its parameters.
+    pub fn restore(&mut self, r: &SlotRecord) -> Result<(), Error> {
+        let state: State = floats::<STATE_LEN>("state", &r.state)?;
+        if !is_finite(&state) {
+            return Err(Error::invalid(
+                "snapshot",
+                "a non-finite state",
+                "must hold a finite state",
+            ));
+        }
+        let params = params_from_bits(&r.params)?;
+        let model = Model::new(params)?;
+        let w = floats::<{ 3 + MAX_GUSTS * 8 }>("weather", &r.weather)?;
+        let mut weather = Weather {
+            wind: Vector3::new(w[0], w[1], w[2]),
+            gusts: [Gust::default(); MAX_GUSTS],
+        };
+        for (k, g) in weather.gusts.iter_mut().enumerate() {
+            let o = 3 + 8 * k;
+            *g = Gust {
+                onset: w[o],
+                duration: w[o + 1],
+                force: Vector3::new(w[o + 2], w[o + 3], w[o + 4]),
+                moment: Vector3::new(w[o + 5], w[o + 6], w[o + 7]),
+            };
+        }
+        let d = floats::<{ 8 * (MAX_DELAY_CONTROL_STEPS + 1) }>("delay", &r.delay)?;
+        let history: [Inputs; MAX_DELAY_CONTROL_STEPS + 1] =
+            std::array::from_fn(|k| std::array::from_fn(|j| d[8 * k + j]));
+        let out = StepOut {
+            obs: floats32::<OBS_MAX>("obs", &r.obs)?,
+            reward: f64::from_bits(r.reward),
+            terms: floats::<N_TERMS>("terms", &r.terms)?,
+            terminated: r.terminated,
+            truncated: r.truncated,
+            diverged: r.diverged,
+            applied: floats::<8>("applied", &r.applied)?,
+            reset: r.reset,
+            final_obs: floats32::<OBS_MAX>("final_obs", &r.final_obs)?,
+            final_info: r.final_info,
+        };
+        *self = Slot {
+            state,
+            rng: r.rng.clone(),
+            steps: r.steps,
+            fault_step: r.fault_step,
+            faults: ArmFaults {
+                pending: r.pending,
+                active: r.active,
+            },
+            done: r.done,
+            out,
+            params,
+            model,
+            bias: floats::<N_SENSED>("bias", &r.bias)?,
+            weather,
+            delay: DelayLine::from_parts(history, r.delay_head),
+        };
+        Ok(())
+    }
+}

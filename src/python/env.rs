@@ -1,0 +1,497 @@
+//! The environment core for Python: N environments of `QuadCone-v0`/`v1` stepped in one call, the GIL
+//! released; the single env, the native vector env and the SB3 VecEnv all drive this class.
+
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyIndexError, PyTypeError, PyValueError};
+use pyo3::intern;
+use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyDict, PyList, PyString};
+
+use super::convert::{check_finite, check_shape, checked_state, keyword_values, params_dict, rows, value_to_py};
+use crate::env::config::KEYWORD_DOCS;
+use crate::env::{self, Autoreset, EnvConfig, EnvCore, Slot, ACT_LEN, N_TERMS, OBS_MAX};
+use crate::model;
+use crate::model::STATE_LEN;
+use crate::params::Error;
+use crate::params::SCALAR_FIELDS;
+
+type SingleStep<'py> = (Bound<'py, PyArray1<f32>>, f64, bool, bool, Bound<'py, PyDict>);
+
+type StepArrays<'py> = (
+    Bound<'py, PyArray2<f32>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyArray1<bool>>,
+);
+
+/// N environments stepped in one call (the core of the single and vector envs).
+#[pyclass(module = "quadcone_gym._core")]
+pub struct EnvCoreHandle {
+    core: EnvCore,
+    /// The names of `info["reward_terms"]`, made once as Python strings.
+    term_keys: [Py<PyString>; N_TERMS],
+}
+
+fn parse_autoreset(name: &str) -> PyResult<Autoreset> {
+    Ok(Autoreset::parse(name)?)
+}
+
+#[pymethods]
+impl EnvCoreHandle {
+    /// Builds the core from the environment's keyword arguments (`preset`, `mode`, the scenario and the
+    /// physics parameters; see `EnvConfig::set`), every one checked here, once.
+    #[new]
+    #[pyo3(signature = (num_envs=1, num_threads=1, max_steps=0, **kwargs))]
+    fn new(
+        py: Python<'_>,
+        num_envs: usize,
+        num_threads: usize,
+        max_steps: u32,
+        kwargs: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let items = keyword_values(kwargs)?;
+        let mut cfg = EnvConfig::from_keywords(items.iter().map(|(k, v)| (k.as_str(), v)))?;
+        cfg.max_steps = max_steps;
+        Ok(EnvCoreHandle {
+            core: EnvCore::new(cfg, num_envs, num_threads)?,
+            term_keys: env::REWARD_TERMS.map(|name| PyString::intern(py, name).unbind()),
+        })
+    }
+
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.core.len()
+    }
+
+    #[getter]
+    fn control_dt(&self) -> f64 {
+        self.core.config().control_dt()
+    }
+
+    #[getter]
+    fn mode(&self) -> &'static str {
+        self.core.config().mode.name()
+    }
+
+    /// The observation layout's name, `"v0"` or `"v1"`.
+    #[getter]
+    fn observation(&self) -> &'static str {
+        self.core.config().observation.name()
+    }
+
+    /// The target position [m].
+    #[getter]
+    fn target(&self) -> (f64, f64, f64) {
+        let t = self.core.config().target;
+        (t[0], t[1], t[2])
+    }
+
+    #[getter]
+    fn max_steps(&self) -> u32 {
+        self.core.config().max_steps
+    }
+
+    /// The nominal physics parameters (with the rate limits that scale the actions).
+    fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        params_dict(py, self.core.model().params())
+    }
+
+    /// The task's settings: every keyword argument of the env (and physics field) with its value.
+    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let cfg = self.core.config();
+        let d = PyDict::new(py);
+        let names = KEYWORD_DOCS
+            .iter()
+            .map(|k| k.0)
+            .chain(SCALAR_FIELDS)
+            .chain(["body_inertia"]);
+        for name in names {
+            if let Some(v) = cfg.get(name) {
+                if name != "preset" {
+                    d.set_item(name, value_to_py(py, &v)?)?;
+                }
+            }
+        }
+        Ok(d)
+    }
+
+    /// Lower and upper observation bounds, float32 arrays of the observation's length.
+    fn observation_bounds<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f32>>) {
+        let n = self.core.config().obs_len();
+        let (lo, hi) = self.core.config().observation_bounds();
+        (PyArray1::from_slice(py, &lo[..n]), PyArray1::from_slice(py, &hi[..n]))
+    }
+
+    /// The observation layout: (name, first index, length, meaning, unit) per block.
+    fn observation_layout<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let items: Vec<(&str, usize, usize, &str, &str)> = self
+            .core
+            .config()
+            .observation
+            .entries()
+            .iter()
+            .map(|e| (e.name, e.start, e.len, e.meaning, e.unit))
+            .collect();
+        PyList::new(py, items)
+    }
+
+    /// Every environment's state, generator position, counters and episode draws, as bytes (a
+    /// versioned serialisation, for pickling).
+    fn snapshot<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        PyBytes::new(py, &self.core.snapshot())
+    }
+
+    /// Restores what `snapshot()` returned (from a core of the same configuration and size).
+    fn restore(&mut self, data: &[u8]) -> PyResult<()> {
+        self.core.restore(data)?;
+        Ok(())
+    }
+
+    /// Re-seeds environment `i`'s random generator.
+    fn seed(&mut self, i: usize, seed: u64) -> PyResult<()> {
+        self.check_index(i)?;
+        self.core.seed(i, seed);
+        Ok(())
+    }
+
+    /// Resets environment `i` (`perturb=False`: the nominal start, without random perturbation).
+    #[pyo3(signature = (i, perturb=true))]
+    fn reset(&mut self, i: usize, perturb: bool) -> PyResult<()> {
+        self.check_index(i)?;
+        self.core.reset(i, perturb);
+        Ok(())
+    }
+
+    /// Steps every environment; `actions` has shape (N, 8), finite (clipped to [-1, 1]).
+    /// Returns (obs, reward, terminated, truncated); the rest is read with the other methods.
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: PyReadonlyArray2<'py, f32>,
+        autoreset: &str,
+    ) -> PyResult<StepArrays<'py>> {
+        let mode = parse_autoreset(autoreset)?;
+        check_shape("action", actions.shape(), &[self.core.len(), ACT_LEN])?;
+        let a = actions
+            .as_slice()
+            .map_err(|_| PyValueError::new_err("action must be C-contiguous"))?;
+        let core = &mut self.core;
+        py.detach(|| core.step(a, mode))?;
+        Ok(self.outputs(py))
+    }
+
+    /// Steps environment 0 of a single-env core: `action` is a float32 array of length 8 (finite).
+    /// Returns (obs, reward, terminated, truncated, info) as `QuadConeEnv.step` does.
+    ///
+    /// `action` must be a contiguous float32 array of shape (8,); anything else raises TypeError
+    /// (on which the Python env converts the input with its named checks and calls again).
+    fn step_one<'py>(&mut self, py: Python<'py>, action: &Bound<'py, PyAny>) -> PyResult<SingleStep<'py>> {
+        let not_f32 = || PyTypeError::new_err("action must be a contiguous float32 array of shape (8,)");
+        let values = action
+            .cast::<PyArray1<f32>>()
+            .map_err(|_| not_f32())?
+            .to_vec()
+            .map_err(|_| not_f32())?;
+        let a: [f32; ACT_LEN] = values.try_into().map_err(|v: Vec<f32>| {
+            PyValueError::new_err(format!(
+                "action must have shape (8,) for a single env, got {} values",
+                v.len()
+            ))
+        })?;
+        if self.core.len() != 1 {
+            return Err(PyValueError::new_err(format!(
+                "step_one needs a single-env core, this one has {} envs",
+                self.core.len()
+            )));
+        }
+        self.core.step(&a, Autoreset::Disabled)?;
+        let out = &self.core.slots()[0].out;
+        let info = self.single_info(py, true)?;
+        Ok((
+            self.obs_array(py, &out.obs),
+            out.reward,
+            out.terminated,
+            out.truncated,
+            info,
+        ))
+    }
+
+    /// Resets environment 0 of a single-env core; returns (obs, info), the info with the episode's
+    /// draws under `"scenario"`.
+    #[pyo3(signature = (perturb=true))]
+    fn reset_one<'py>(
+        &mut self,
+        py: Python<'py>,
+        perturb: bool,
+    ) -> PyResult<(Bound<'py, PyArray1<f32>>, Bound<'py, PyDict>)> {
+        self.core.reset(0, perturb);
+        let info = self.single_info(py, false)?;
+        info.set_item(intern!(py, "scenario"), self.scenario(py, 0)?)?;
+        Ok((self.obs_array(py, &self.core.slots()[0].out.obs), info))
+    }
+
+    /// Steps every environment `steps` times holding the same actions (shape (N, 8)), in one call with
+    /// the GIL released: the Rust-only cost of `steps` batched steps, without building outputs.
+    fn advance(
+        &mut self,
+        py: Python<'_>,
+        actions: PyReadonlyArray2<'_, f32>,
+        steps: usize,
+        autoreset: &str,
+    ) -> PyResult<()> {
+        let mode = parse_autoreset(autoreset)?;
+        check_shape("action", actions.shape(), &[self.core.len(), ACT_LEN])?;
+        let a = actions
+            .as_slice()
+            .map_err(|_| PyValueError::new_err("action must be C-contiguous"))?;
+        let core = &mut self.core;
+        py.detach(|| {
+            for _ in 0..steps {
+                core.step(a, mode)?;
+            }
+            Ok::<(), Error>(())
+        })?;
+        Ok(())
+    }
+
+    /// (obs, reward, terminated, truncated) of the last step or reset.
+    fn outputs<'py>(&self, py: Python<'py>) -> StepArrays<'py> {
+        let s = self.core.slots();
+        (
+            self.obs_rows(py, s.iter().map(|x| &x.out.obs)),
+            PyArray1::from_iter(py, s.iter().map(|x| x.out.reward)),
+            PyArray1::from_iter(py, s.iter().map(|x| x.out.terminated)),
+            PyArray1::from_iter(py, s.iter().map(|x| x.out.truncated)),
+        )
+    }
+
+    /// Per-env details of the last step: a dict of arrays (diverged, rotor_failed, failed_rotors,
+    /// applied_rates, reward_terms, fault_time, elapsed_steps, reset, final_observation, final_terminated,
+    /// ...).
+    fn details<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let s = self.core.slots();
+        let n = s.len();
+        let dtc = self.core.config().control_dt();
+        let d = PyDict::new(py);
+        d.set_item("diverged", PyArray1::from_iter(py, s.iter().map(|x| x.out.diverged)))?;
+        d.set_item("rotor_failed", PyArray1::from_iter(py, s.iter().map(Slot::any_failed)))?;
+        let failed: Vec<bool> = s.iter().flat_map(|x| x.failed()).collect();
+        d.set_item("failed_rotors", PyArray1::from_vec(py, failed).reshape([n, 4])?)?;
+        d.set_item("applied_rates", rows(py, s.iter().map(|x| x.out.applied), n))?;
+        d.set_item("reward_terms", rows::<N_TERMS>(py, s.iter().map(|x| x.out.terms), n))?;
+        d.set_item(
+            "fault_time",
+            PyArray1::from_iter(py, s.iter().map(|x| fault_time(x, dtc))),
+        )?;
+        let cfg = self.core.config();
+        d.set_item(
+            "distance",
+            PyArray1::from_iter(py, s.iter().map(|x| env::distance(cfg, &x.state))),
+        )?;
+        d.set_item("elapsed_steps", PyArray1::from_iter(py, s.iter().map(|x| x.steps)))?;
+        d.set_item("reset", PyArray1::from_iter(py, s.iter().map(|x| x.out.reset)))?;
+        d.set_item(
+            "final_observation",
+            self.obs_rows(py, s.iter().map(|x| &x.out.final_obs)),
+        )?;
+        d.set_item(
+            "final_terminated",
+            PyArray1::from_iter(py, s.iter().map(|x| x.out.final_info.terminated)),
+        )?;
+        d.set_item(
+            "final_truncated",
+            PyArray1::from_iter(py, s.iter().map(|x| x.out.final_info.truncated)),
+        )?;
+        d.set_item(
+            "final_diverged",
+            PyArray1::from_iter(py, s.iter().map(|x| x.out.final_info.diverged)),
+        )?;
+        d.set_item(
+            "final_elapsed_steps",
+            PyArray1::from_iter(py, s.iter().map(|x| x.out.final_info.steps)),
+        )?;
+        Ok(d)
+    }
+
+    /// Whether any rotor motor of environment `i` has failed.
+    fn rotor_failed(&self, i: usize) -> PyResult<bool> {
+        self.check_index(i)?;
+        Ok(self.core.slots()[i].any_failed())
+    }
+
+    /// Which rotor motors of environment `i` have failed (arms 1-4).
+    fn failed_rotors(&self, i: usize) -> PyResult<[bool; 4]> {
+        self.check_index(i)?;
+        Ok(self.core.slots()[i].failed())
+    }
+
+    /// The draws of environment `i`'s episode: its parameters, fault pattern and instant, sensor bias,
+    /// wind and gusts.
+    fn scenario<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyDict>> {
+        self.check_index(i)?;
+        let s = &self.core.slots()[i];
+        let d = PyDict::new(py);
+        let p = &s.params;
+        d.set_item("mass", p.mass)?;
+        d.set_item("body_inertia", p.body_inertia.to_vec())?;
+        d.set_item("k_f", p.k_f)?;
+        d.set_item("k_m", p.k_m)?;
+        d.set_item("arm_length", p.arm_length)?;
+        d.set_item("cone_motor_tau", p.cone_motor_tau)?;
+        d.set_item("rotor_motor_tau", p.rotor_motor_tau)?;
+        let arms: Vec<usize> = (0..4).filter(|k| s.faults.pending[*k]).map(|k| k + 1).collect();
+        d.set_item("failed_rotors", arms)?;
+        d.set_item("fault_at_start", s.faults.active && s.steps == 0)?;
+        d.set_item("fault_time", fault_time(s, self.core.config().control_dt()))?;
+        d.set_item("sensor_bias", s.bias.to_vec())?;
+        d.set_item("wind", s.weather.wind.as_slice().to_vec())?;
+        let gusts: Vec<(f64, f64, Vec<f64>, Vec<f64>)> = s
+            .weather
+            .gusts
+            .iter()
+            .filter(|g| g.duration > 0.0)
+            .map(|g| {
+                (
+                    g.onset,
+                    g.duration,
+                    g.force.as_slice().to_vec(),
+                    g.moment.as_slice().to_vec(),
+                )
+            })
+            .collect();
+        d.set_item("gusts", gusts)?;
+        Ok(d)
+    }
+
+    /// State of environment `i` (length 25, see `Simulator.states`).
+    fn state<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        self.check_index(i)?;
+        Ok(PyArray1::from_slice(py, &self.core.slots()[i].state))
+    }
+
+    /// Replaces the state of environment `i` (length 25; the quaternion is normalised). Finite values
+    /// only; enormous ones are allowed and make the next step diverge.
+    fn set_state(&mut self, i: usize, state: PyReadonlyArray1<'_, f64>) -> PyResult<()> {
+        self.check_index(i)?;
+        check_shape("state", state.shape(), &[STATE_LEN])?;
+        let s = state
+            .as_slice()
+            .map_err(|_| PyValueError::new_err("state must be C-contiguous"))?;
+        self.core.slots_mut()[i].state = checked_state("state", s)?;
+        Ok(())
+    }
+
+    /// World-frame geometry of environment `i` for drawing: a dict with `position` (3), `rotation`
+    /// (3, 3, body to world), `arm_tips`, `cone_axes`, `rotor_axes` (4, 3) and `thrusts` (4, N).
+    fn geometry<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyDict>> {
+        self.check_index(i)?;
+        let slot = &self.core.slots()[i];
+        let m = slot.model();
+        let y = &slot.state;
+        let q = model::attitude(y);
+        let r = q.to_rotation_matrix();
+        let d = PyDict::new(py);
+        d.set_item("position", PyArray1::from_slice(py, &y[..3]))?;
+        let rot: Vec<[f64; 3]> = (0..3).map(|a| [r[(a, 0)], r[(a, 1)], r[(a, 2)]]).collect();
+        d.set_item("rotation", rows(py, rot.into_iter(), 3))?;
+        let world = |v: nalgebra::Vector3<f64>| {
+            let w = q * v;
+            [w.x, w.y, w.z]
+        };
+        d.set_item("arm_tips", rows(py, (0..4).map(|k| world(m.arm_tip(k))), 4))?;
+        d.set_item("cone_axes", rows(py, (0..4).map(|k| world(m.cone_axis(k))), 4))?;
+        d.set_item(
+            "rotor_axes",
+            rows(py, (0..4).map(|k| world(m.arm_state(y, k).rotor_axis)), 4),
+        )?;
+        d.set_item(
+            "thrusts",
+            PyArray1::from_iter(py, (0..4).map(|k| m.arm_state(y, k).thrust)),
+        )?;
+        d.set_item("failed_rotors", slot.failed())?;
+        Ok(d)
+    }
+
+    /// Motor rates (length 8) that `action` maps to; `rotor_failed` is one flag for all arms or four.
+    fn map_action<'py>(
+        &self,
+        py: Python<'py>,
+        action: PyReadonlyArray1<'_, f64>,
+        rotor_failed: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        check_shape("action", action.shape(), &[ACT_LEN])?;
+        let a = action
+            .as_slice()
+            .map_err(|_| PyValueError::new_err("action must be C-contiguous"))?;
+        check_finite("action", a)?;
+        let failed: [bool; 4] = match rotor_failed.extract::<bool>() {
+            Ok(b) => [b; 4],
+            Err(_) => rotor_failed
+                .extract()
+                .map_err(|_| PyTypeError::new_err("rotor_failed must be a bool or a sequence of 4 bools"))?,
+        };
+        let mut arr = [0.0; ACT_LEN];
+        arr.copy_from_slice(a);
+        Ok(PyArray1::from_slice(py, &self.core.map_action(&arr, failed)))
+    }
+}
+
+/// The drawn fault instant [s], or −1 when the episode has none (healthy, or faults from the start).
+fn fault_time(s: &Slot, dtc: f64) -> f64 {
+    s.fault_step.map_or(-1.0, |k| k as f64 * dtc)
+}
+
+impl EnvCoreHandle {
+    fn check_index(&self, i: usize) -> PyResult<()> {
+        if i >= self.core.len() {
+            return Err(PyIndexError::new_err(format!(
+                "env index {i} out of range 0..{}",
+                self.core.len()
+            )));
+        }
+        Ok(())
+    }
+
+    fn obs_array<'py>(&self, py: Python<'py>, obs: &[f32; OBS_MAX]) -> Bound<'py, PyArray1<f32>> {
+        PyArray1::from_slice(py, &obs[..self.core.config().obs_len()])
+    }
+
+    fn obs_rows<'py, 'a>(
+        &self,
+        py: Python<'py>,
+        obs: impl Iterator<Item = &'a [f32; OBS_MAX]>,
+    ) -> Bound<'py, PyArray2<f32>> {
+        let n = self.core.len();
+        let k = self.core.config().obs_len();
+        let mut flat = Vec::with_capacity(n * k);
+        for o in obs {
+            flat.extend_from_slice(&o[..k]);
+        }
+        PyArray1::from_vec(py, flat).reshape([n, k]).expect("shape")
+    }
+
+    /// The info dict of environment 0: applied_rates, rotor_failed, failed_rotors, fault_time,
+    /// diverged, distance, time and, after a step, reward_terms.
+    fn single_info<'py>(&self, py: Python<'py>, with_terms: bool) -> PyResult<Bound<'py, PyDict>> {
+        let cfg = self.core.config();
+        let slot = &self.core.slots()[0];
+        let out = &slot.out;
+        let distance = env::distance(cfg, &slot.state);
+        let d = PyDict::new(py);
+        d.set_item(intern!(py, "applied_rates"), PyArray1::from_slice(py, &out.applied))?;
+        d.set_item(intern!(py, "rotor_failed"), slot.any_failed())?;
+        d.set_item(intern!(py, "failed_rotors"), slot.failed())?;
+        d.set_item(intern!(py, "fault_time"), fault_time(slot, cfg.control_dt()))?;
+        d.set_item(intern!(py, "diverged"), out.diverged)?;
+        d.set_item(intern!(py, "distance"), distance)?;
+        d.set_item(intern!(py, "time"), slot.steps as f64 * cfg.control_dt())?;
+        if with_terms {
+            let terms = PyDict::new(py);
+            for (name, v) in self.term_keys.iter().zip(out.terms) {
+                terms.set_item(name.bind(py), v)?;
+            }
+            d.set_item(intern!(py, "reward_terms"), terms)?;
+        }
+        Ok(d)
+    }
+}
