@@ -11,7 +11,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices,
 
 from . import _core
 from ._validate import as_real_array, check_count
-from .envs.quadcone import CoreOwner, action_space, observation_space, open_loop_actions
+from .envs.quadcone import CoreOwner, action_space, concurrent_use, observation_space, open_loop_actions
 
 __all__ = ["QuadConeSB3VecEnv"]
 
@@ -24,6 +24,10 @@ class QuadConeSB3VecEnv(CoreOwner, VecEnv):
     ``seed(s)`` seeds sub-env i with ``s + i`` at the next ``reset()``, which then matches a single
     `QuadConeEnv` reset with that seed; a ``reset()`` without a new seed continues each sub-env's random
     stream. Keyword arguments are those of `QuadConeEnv`.
+
+    Not thread-safe: a step is pending from ``step_async`` to the end of ``step_wait``, and a call to
+    ``step_async`` or ``reset`` while a step is pending or a reset runs (from another thread, or a second
+    ``step_async`` without ``step_wait``) raises RuntimeError saying so.
     """
 
     def __init__(self, num_envs: int = 1, *, num_threads: int = 1, max_episode_steps: int = 1000,
@@ -41,6 +45,14 @@ class QuadConeSB3VecEnv(CoreOwner, VecEnv):
         self._control_dt = float(self._core.control_dt)
 
     def reset(self) -> np.ndarray:
+        if not self._busy.acquire(False):
+            raise concurrent_use(self, "reset")
+        try:
+            return self._reset()
+        finally:
+            self._busy.release()
+
+    def _reset(self) -> np.ndarray:
         for i in range(self.num_envs):
             # Like gymnasium's reset(seed=None): without a seed each sub-env continues its own stream
             # (seeded from entropy on the very first reset).
@@ -58,13 +70,26 @@ class QuadConeSB3VecEnv(CoreOwner, VecEnv):
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
-        self._actions = as_real_array("actions", actions, (self.num_envs, 8), dtype=np.float32)
+        # The step stays pending, holding the env, until step_wait has stepped the core.
+        if not self._busy.acquire(False):
+            raise concurrent_use(self, "step_async", " (or step_async() was called twice without step_wait())")
+        try:
+            self._actions = as_real_array("actions", actions, (self.num_envs, 8), dtype=np.float32)
+        except BaseException:
+            self._busy.release()
+            raise
 
     def step_wait(self) -> VecEnvStepReturn:
         if self._actions is None:
             raise RuntimeError("step_wait() called without step_async()")
-        obs, reward, terminated, truncated = self._core.step(self._actions, "same_step")
-        self._actions = None
+        try:
+            return self._step_wait(self._actions)
+        finally:
+            self._actions = None
+            self._busy.release()
+
+    def _step_wait(self, actions: np.ndarray) -> VecEnvStepReturn:
+        obs, reward, terminated, truncated = self._core.step(actions, "same_step")
         done = terminated | truncated
         d = self._core.details()
         infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]

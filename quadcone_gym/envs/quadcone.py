@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from typing import Any
 
 import gymnasium as gym
@@ -12,7 +13,7 @@ from numpy.typing import NDArray
 from .. import _core
 from .._validate import as_real_array, check_choice
 
-__all__ = ["MODES", "QuadConeEnv", "make_core", "RESET_OPTIONS"]
+__all__ = ["MODES", "QuadConeEnv", "make_core", "RESET_OPTIONS", "concurrent_use"]
 
 MODES = tuple(_core.MODES)
 RESET_OPTIONS = ("perturb",)
@@ -26,27 +27,46 @@ def make_core(num_envs: int, num_threads: int, max_steps: int, **kwargs: Any) ->
     return _core.EnvCoreHandle(num_envs, num_threads, max_steps, **kwargs)
 
 
+def concurrent_use(owner: object, method: str, also: str = "") -> RuntimeError:
+    """The error of an env called while another thread is stepping or resetting it."""
+    name = type(owner).__name__
+    return RuntimeError(
+        f"{name}.{method}() was called while another call was stepping or resetting this env: it was stepped "
+        f"from two threads at once{also}. A {name} is not thread-safe; give each thread its own env, or "
+        f"serialise the calls with a lock"
+    )
+
+
 class CoreOwner:
     """Owns a Rust core built by `make_core`; pickling and deep copies rebuild it from its arguments and
-    restore its snapshot (state, generator position, counters), so a copy continues exactly."""
+    restore its snapshot (state, generator position, counters), so a copy continues exactly.
+
+    ``_busy`` is the non-blocking lock the vector envs hold while they step or reset their core, so that
+    a second thread gets `concurrent_use`'s error instead of a half-stepped batch."""
 
     _core: Any
     _core_args: tuple[int, int, int, dict[str, Any]]
+    _busy: threading.Lock
 
     def _build_core(self, num_envs: int, num_threads: int, max_steps: int, kwargs: dict[str, Any]) -> None:
         self._core_args = (num_envs, num_threads, max_steps, dict(kwargs))
         self._core = make_core(num_envs, num_threads, max_steps, **kwargs)
+        self._busy = threading.Lock()
 
     def __getstate__(self) -> dict[str, Any]:
         state = dict(self.__dict__)
         state["_core"] = self._core.snapshot()
         state.pop("_renderer", None)
+        state.pop("_busy", None)
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         snapshot = state.pop("_core")
         self.__dict__.update(state)
         self._renderer = None
+        self._busy = threading.Lock()
+        if getattr(self, "_actions", None) is not None:
+            self._busy.acquire()  # a copy taken between step_async and step_wait: its step is pending too
         n, threads, max_steps, kwargs = self._core_args
         self._core = make_core(n, threads, max_steps, **kwargs)
         self._core.restore(snapshot)
@@ -225,24 +245,32 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
               options: dict[str, Any] | None = None) -> tuple[NDArray[np.float32], dict[str, Any]]:
         super().reset(seed=seed)
         perturb = check_reset_options(options)
-        if seed is not None:
-            self._core.seed(0, int(seed) % 2**64)
-        elif not self._seeded:
-            self._core.seed(0, int(self.np_random.integers(0, 2**63)))
-        self._seeded = True
-        obs, info = self._core.reset_one(perturb)
+        try:
+            if seed is not None:
+                self._core.seed(0, int(seed) % 2**64)
+            elif not self._seeded:
+                self._core.seed(0, int(self.np_random.integers(0, 2**63)))
+            self._seeded = True
+            obs, info = self._core.reset_one(perturb)
+        except RuntimeError as exc:  # the core is inside a step of another thread
+            raise concurrent_use(self, "reset") from exc
         if self.render_mode == "human":
             self.render()
         return obs, info
 
     def step(self, action: Any) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         try:
-            # A float32 array of shape (8,) goes straight to Rust, which checks shape and finiteness
-            # (NaN or inf raise ValueError and change nothing); anything else raises TypeError there
-            # and is converted here, with the checks that name the argument.
-            out = self._core.step_one(action)
-        except TypeError:
-            out = self._core.step_one(as_real_array("action", action, (8,), dtype=np.float32))
+            try:
+                # A float32 array of shape (8,) goes straight to Rust, which checks shape and finiteness
+                # (NaN or inf raise ValueError and change nothing); anything else raises TypeError there
+                # and is converted here, with the checks that name the argument.
+                out = self._core.step_one(action)
+            except TypeError:
+                out = self._core.step_one(as_real_array("action", action, (8,), dtype=np.float32))
+        except RuntimeError as exc:
+            # The core is inside a step or reset of another thread (the GIL can change hands within one
+            # when the garbage collector runs Python code); this step did not happen.
+            raise concurrent_use(self, "step") from exc
         if self.render_mode == "human":
             self.render()
         return out

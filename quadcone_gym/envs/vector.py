@@ -11,7 +11,14 @@ from numpy.typing import NDArray
 
 from .. import _core
 from .._validate import as_real_array, check_count
-from .quadcone import CoreOwner, action_space, check_reset_options, observation_space, open_loop_actions
+from .quadcone import (
+    CoreOwner,
+    action_space,
+    check_reset_options,
+    concurrent_use,
+    observation_space,
+    open_loop_actions,
+)
 
 __all__ = ["QuadConeVectorEnv", "vector_infos"]
 
@@ -93,6 +100,15 @@ class QuadConeVectorEnv(CoreOwner, VectorEnv[NDArray[np.float32], NDArray[np.flo
               options: dict[str, Any] | None = None) -> tuple[NDArray[np.float32], dict[str, Any]]:
         """Resets every sub-env (or those of ``options["reset_mask"]``); ``seed`` is an int (sub-env i
         gets ``seed + i``) or one seed per sub-env. ``options["perturb"]=False``: nominal starts."""
+        if not self._busy.acquire(False):
+            raise concurrent_use(self, "reset")
+        try:
+            return self._reset(seed, options)
+        finally:
+            self._busy.release()
+
+    def _reset(self, seed: int | list[int | None] | None,
+               options: dict[str, Any] | None) -> tuple[NDArray[np.float32], dict[str, Any]]:
         n = self.num_envs
         seeds: list[int | None]
         if seed is None:
@@ -123,6 +139,15 @@ class QuadConeVectorEnv(CoreOwner, VectorEnv[NDArray[np.float32], NDArray[np.flo
 
     def step(self, actions: Any) -> tuple[NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_],
                                           NDArray[np.bool_], dict[str, Any]]:
+        if not self._busy.acquire(False):
+            raise concurrent_use(self, "step")
+        try:
+            return self._step(actions)
+        finally:
+            self._busy.release()
+
+    def _step(self, actions: Any) -> tuple[NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_],
+                                           NDArray[np.bool_], dict[str, Any]]:
         a = as_real_array("actions", actions, (self.num_envs, 8), dtype=np.float32)
         obs, reward, terminated, truncated = self._core.step(a, self._autoreset)
         d = self._core.details()
