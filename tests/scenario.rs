@@ -272,10 +272,10 @@ fn an_actuation_delay_shifts_the_response_by_exactly_d_physics_steps() {
             // physics step at a time); a switch one physics step early or late moves the state by
             // far more.
             let s = &c.slots()[0];
-            for i in 0..y.len() {
-                let d = (s.state[i] - y[i]).abs();
+            for (i, (a, b)) in s.state.iter().zip(&y).enumerate() {
+                let d = (a - b).abs();
                 assert!(
-                    d <= 1e-12 * (1.0 + y[i].abs()),
+                    d <= 1e-12 * (1.0 + b.abs()),
                     "delay {delay}: step {t}, entry {i} off by {d:e}"
                 );
             }
