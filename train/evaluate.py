@@ -3,8 +3,13 @@
 For each requested mode, every controller flies the episodes with reset seeds 1000, 1001, ... (100 by
 default) of ``gym.make("QuadCone-v0", mode=mode)`` with its defaults, one episode after another:
 
-- ``ppo``: the trained policy ``models/<mode>/model.zip`` (deterministic actions; observations
-  normalised with the ``vecnormalize.pkl`` beside it when present),
+- ``ppo``: the trained policy ``models/<mode>/model.zip`` or ``--model MODE=PATH`` (deterministic
+  actions), its observations normalised with the statistics saved with it, found by the naming rule of
+  ``quadcone_gym.artifacts`` (``vecnormalize.pkl`` beside ``model.zip``, ``best_vecnormalize.pkl``
+  beside ``best_model.zip``, ``<prefix>_vecnormalize_<steps>_steps.pkl`` beside a checkpoint
+  ``<prefix>_<steps>_steps.zip``). Missing statistics are a usage error naming the file;
+  ``--no-normalization`` evaluates on raw observations on purpose. A policy whose observation or action
+  space differs from the env's is refused with both shapes named.
 - ``open_loop``: the paper's open-loop inputs, ``env.unwrapped.open_loop_action()`` at every step
   (eq. 28-29 while the rotors are healthy, eq. 30-33 once they have failed),
 - ``zero``: the zero action.
@@ -16,17 +21,21 @@ and world Z over the reset and every step, deg; ``cos tilt = obs[14]``, the (3, 
 row-major rotation matrix at obs[6:15]).
 
 Writes ``results.json`` (rows and per-episode records), ``results.md`` (the table) and
-``trajectories_<mode>.png`` into ``--out`` (default ``docs/results/``) and prints the table.
+``trajectories_<mode>.png`` into ``--out`` (default ``docs/results/``), and ``--report`` when given, each
+atomically (a temporary file renamed into place), and prints the table.
 
 Example::
 
     python train/evaluate.py                      # all modes, all controllers, 100 episodes
     python train/evaluate.py --modes rotor_loss --controllers ppo --episodes 10
+    python train/evaluate.py --modes rotor_loss --controllers ppo \
+        --model rotor_loss=runs/quickstart/model/checkpoints/ppo_rotor_loss_229376_steps.zip
 """
 
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import math
 import os
@@ -42,6 +51,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 import quadcone_gym  # noqa: F401  (registers QuadCone-v0)
+from quadcone_gym import artifacts
 
 MODES = ("healthy", "rotor_loss", "fault_injection")
 CONTROLLERS = ("ppo", "open_loop", "zero")
@@ -92,30 +102,29 @@ def tilt_deg(obs: NDArray[np.float32]) -> float:
 
 
 def vecnormalize_path(model_path: Path) -> Path:
-    """The normalisation statistics saved beside a model: ``model.zip`` -> ``vecnormalize.pkl``,
-    ``best_model.zip`` -> ``best_vecnormalize.pkl``."""
-    return model_path.with_name(model_path.stem.replace("model", "vecnormalize") + ".pkl")
+    """The normalisation statistics saved with a policy file (`quadcone_gym.artifacts.stats_path`):
+    ``model.zip`` -> ``vecnormalize.pkl``, ``best_model.zip`` -> ``best_vecnormalize.pkl``,
+    ``<prefix>_<steps>_steps.zip`` -> ``<prefix>_vecnormalize_<steps>_steps.pkl``."""
+    return artifacts.stats_path(model_path)
 
 
 class PPOPolicy:
-    """A saved SB3 PPO model as a deterministic obs -> action function."""
+    """A saved SB3 PPO model as a deterministic obs -> action function.
 
-    def __init__(self, model_path: Path) -> None:
+    Its statistics must be where `vecnormalize_path` puts them (`artifacts.MissingStatisticsError`
+    otherwise) unless ``normalization=False``; its spaces must be QuadCone-v0's
+    (`artifacts.SpaceMismatchError`)."""
+
+    def __init__(self, model_path: Path, normalization: bool = True) -> None:
         import torch
-        from stable_baselines3 import PPO
+
+        from quadcone_gym.sb3 import QuadConeSB3VecEnv
 
         torch.set_num_threads(1)
-        self.model = PPO.load(str(model_path), device="cpu")
-        self.vecnormalize: Any = None
-        vn_path = vecnormalize_path(model_path)
-        if vn_path.exists():
-            from stable_baselines3.common.vec_env import VecNormalize
-
-            from quadcone_gym.sb3 import QuadConeSB3VecEnv
-
-            self.vecnormalize = VecNormalize.load(str(vn_path), QuadConeSB3VecEnv(1))
-            self.vecnormalize.training = False
-        self.vecnormalize_file = vn_path if self.vecnormalize is not None else None
+        loaded = artifacts.load(model_path, QuadConeSB3VecEnv(1), normalization=normalization, training=False)
+        self.model = loaded.model
+        self.vecnormalize: Any = loaded.vecnormalize
+        self.vecnormalize_file = loaded.stats_path
 
     def __call__(self, obs: NDArray[np.float32], env: gym.Env[Any, Any]) -> NDArray[np.float32]:
         x = self.vecnormalize.normalize_obs(obs[None, :]) if self.vecnormalize is not None else obs[None, :]
@@ -194,11 +203,13 @@ def summarize(episodes: list[Episode]) -> dict[str, float]:
     }
 
 
-def row_command(mode: str, controller: str, model: str | None, episodes: int) -> str:
+def row_command(mode: str, controller: str, model: str | None, episodes: int, normalization: bool = True) -> str:
     """The command that reproduces one row on its own (written to runs/eval, not over docs/results)."""
     cmd = ["python", "train/evaluate.py", "--modes", mode, "--controllers", controller]
     if controller == "ppo" and model is not None and model != f"models/{mode}/model.zip":
         cmd += ["--model", f"{mode}={model}"]
+    if controller == "ppo" and not normalization:
+        cmd += ["--no-normalization"]
     if episodes != N_EPISODES:
         cmd += ["--episodes", str(episodes)]
     cmd += ["--out", "runs/eval"]
@@ -314,7 +325,7 @@ def write_report(path: Path, template: Path, result: dict[str, Any], out_dir: Pa
     for key, value in fields.items():
         text = text.replace("{{" + key + "}}", value.rstrip("\n"))
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text)
+    artifacts.atomic_write_text(path, text)
 
 
 def plot_traces(mode: str, traces: dict[str, dict[int, Trace]], path: Path) -> None:
@@ -350,8 +361,10 @@ def plot_traces(mode: str, traces: dict[str, dict[int, Trace]], path: Path) -> N
         for ax in (ax_d, ax_t, ax_r):
             ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90)
     plt.close(fig)
+    artifacts.atomic_write_bytes(path, buf.getvalue())
 
 
 def parse_model_overrides(items: list[str]) -> dict[str, Path]:
@@ -374,7 +387,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--models-dir", type=Path, default=Path("models"),
                    help="trained policies as <models-dir>/<mode>/model.zip")
     p.add_argument("--model", action="append", default=[], metavar="MODE=PATH",
-                   help="use this model.zip for MODE instead of <models-dir>/<mode>/model.zip")
+                   help="use this policy for MODE instead of <models-dir>/<mode>/model.zip (a model, best model "
+                        "or checkpoint; its statistics are found by the naming rule)")
+    p.add_argument("--no-normalization", action="store_true",
+                   help="evaluate the PPO policies on raw observations, without their statistics (only for "
+                        "policies trained without normalisation; by default missing statistics are an error)")
     p.add_argument("--episodes", type=int, default=N_EPISODES,
                    help=f"episodes per row, reset seeds {FIRST_SEED}, {FIRST_SEED + 1}, ... (the protocol "
                         f"reports {N_EPISODES}; fewer only for quick checks)")
@@ -399,12 +416,19 @@ def main(argv: list[str] | None = None) -> int:
         overrides = parse_model_overrides(args.model)
     except SystemExit as exc:
         parser.error(str(exc))
+    policies: dict[str, PPOPolicy] = {}
     if "ppo" in args.controllers:
         for mode in args.modes:
             path = overrides.get(mode, args.models_dir / mode / "model.zip")
+            which = "--model" if mode in overrides else "--models-dir"
             if not path.is_file():
-                which = "--model" if mode in overrides else "--models-dir"
                 parser.error(f"{which}: no trained policy for {mode} at {path}")
+            try:
+                policies[mode] = PPOPolicy(path, normalization=not args.no_normalization)
+            except artifacts.MissingStatisticsError as exc:
+                parser.error(f"{which}: {exc}; pass --no-normalization to evaluate it on raw observations")
+            except (artifacts.SpaceMismatchError, artifacts.StatisticsMismatchError) as exc:
+                parser.error(f"{which}: {exc}")
     seeds = list(range(FIRST_SEED, FIRST_SEED + args.episodes))
     trace_seeds = tuple(seeds[: args.plot_episodes])
     command = " ".join(shlex.quote(a) for a in ["python", *sys.argv])
@@ -420,7 +444,7 @@ def main(argv: list[str] | None = None) -> int:
             model_str: str | None = None
             if controller == "ppo":
                 model_path = overrides.get(mode, args.models_dir / mode / "model.zip")
-                policy: Policy = PPOPolicy(model_path)
+                policy: Policy = policies[mode]
                 model_str = display_path(model_path)
                 rec = training_record(model_path)
                 extra = {
@@ -435,7 +459,8 @@ def main(argv: list[str] | None = None) -> int:
                 policy = zero_policy
             episodes, traces[controller] = evaluate(mode, policy, seeds, trace_seeds)
             row = {"mode": mode, "controller": controller, **summarize(episodes),
-                   "command": row_command(mode, controller, model_str, args.episodes), **extra,
+                   "command": row_command(mode, controller, model_str, args.episodes, not args.no_normalization),
+                   **extra,
                    "wall_time_s": round(time.time() - start, 1),
                    "episodes": [asdict(e) for e in episodes]}
             rows.append(row)
@@ -459,14 +484,10 @@ def main(argv: list[str] | None = None) -> int:
         "plots": plots,
         "rows": rows,
     }
-    with open(args.out / "results.json", "w") as f:
-        json.dump(result, f, indent=1)
-        f.write("\n")
+    artifacts.atomic_write_json(args.out / "results.json", result, indent=1)
     table = markdown_table(rows)
-    with open(args.out / "results.md", "w") as f:
-        f.write(f"Generated by `{command}`: {args.episodes} episodes per row, reset seeds "
-                f"{seeds[0]}-{seeds[-1]}.\n\n")
-        f.write(table)
+    artifacts.atomic_write_text(args.out / "results.md", f"Generated by `{command}`: {args.episodes} episodes per "
+                                f"row, reset seeds {seeds[0]}-{seeds[-1]}.\n\n" + table)
     if args.report is not None:
         write_report(args.report, args.template, result, args.out)
     print()

@@ -1,0 +1,331 @@
+"""A trained policy and its observation normalisation, saved and loaded as one artifact.
+
+A PPO policy ``<name>.zip`` is trained on observations normalised by VecNormalize statistics; without
+them it sees other numbers and flies another controller. The two files therefore travel together,
+under one naming rule, `stats_path`, which every reader and writer in the project uses (train.py's
+final model, best model, checkpoints and interrupted saves; fine-tuning and resuming; evaluate.py):
+
+===================================================  ===================================================
+policy                                               statistics
+===================================================  ===================================================
+``model.zip``                                        ``vecnormalize.pkl``
+``best_model.zip``                                   ``best_vecnormalize.pkl``
+``ppo_rotor_loss_81920_steps.zip`` (a checkpoint)    ``ppo_rotor_loss_vecnormalize_81920_steps.pkl``
+any other ``<name>.zip``                             ``<name>_vecnormalize.pkl``
+===================================================  ===================================================
+
+(The checkpoint row is stable-baselines3's ``CheckpointCallback`` naming, so checkpoints written by
+earlier versions of train.py load too.)
+
+`load` refuses a policy whose statistics are missing (`MissingStatisticsError`, naming the expected
+file) unless ``normalization=False`` asks for raw observations on purpose, a policy whose observation or
+action space differs from the env's (`SpaceMismatchError`, naming both shapes), and statistics that are
+not the ones the policy was saved with (`StatisticsMismatchError`: `save` records their SHA-256 inside
+the policy file; files saved without it, such as the committed models, are taken as they are).
+
+Every file is written atomically (`atomic_write_bytes`): into a temporary file in the same folder,
+flushed to disk, then renamed over the old one. A failed or killed write leaves the previous file as
+it was. `save` stages both files, then renames the statistics and the policy one after the other; if the
+second rename fails the first is undone. (A kill between the two renames can leave new statistics
+beside the old policy; its fingerprint then refuses them.)
+
+Loading needs stable-baselines3 (the ``train`` extra); the naming rule and the atomic writes do not.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import io
+import json
+import os
+import pickle
+import re
+import secrets
+import zipfile
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+__all__ = [
+    "Artifact",
+    "MissingStatisticsError",
+    "SpaceMismatchError",
+    "StatisticsMismatchError",
+    "atomic_write_bytes",
+    "atomic_write_json",
+    "atomic_write_text",
+    "check_spaces",
+    "checkpoint_path",
+    "checkpoint_steps",
+    "checkpoints",
+    "load",
+    "save",
+    "stats_path",
+]
+
+#: Stable-baselines3's checkpoint names: ``<prefix>_<steps>_steps.zip``.
+_CHECKPOINT = re.compile(r"^(?P<prefix>.+)_(?P<steps>\d+)_steps$")
+
+#: The entry of a policy file (a zip archive) holding the SHA-256 of the statistics saved with it.
+FINGERPRINT = "quadcone_gym/vecnormalize.sha256"
+
+#: The naming rule in words, for error messages.
+RULE = ("model.zip -> vecnormalize.pkl, best_model.zip -> best_vecnormalize.pkl, "
+        "<prefix>_<steps>_steps.zip -> <prefix>_vecnormalize_<steps>_steps.pkl, <name>.zip -> "
+        "<name>_vecnormalize.pkl")
+
+
+def stats_path(model_path: str | os.PathLike[str]) -> Path:
+    """The observation-normalisation statistics of the policy file ``model_path`` (the one naming rule,
+    see the module docstring): in the same folder, named from the policy's name."""
+    path = Path(model_path)
+    stem = path.stem if path.suffix == ".zip" else path.name
+    m = _CHECKPOINT.match(stem)
+    if m:
+        name = f"{m['prefix']}_vecnormalize_{m['steps']}_steps"
+    elif "model" in stem:
+        head, _, tail = stem.rpartition("model")
+        name = f"{head}vecnormalize{tail}"
+    else:
+        name = f"{stem}_vecnormalize"
+    return path.with_name(name + ".pkl")
+
+
+def checkpoint_path(directory: str | os.PathLike[str], prefix: str, steps: int) -> Path:
+    """The checkpoint of ``steps`` environment steps: ``<directory>/<prefix>_<steps>_steps.zip``."""
+    return Path(directory) / f"{prefix}_{int(steps)}_steps.zip"
+
+
+def checkpoint_steps(path: str | os.PathLike[str]) -> int | None:
+    """The step count in a checkpoint's name, or None for a file not named as a checkpoint."""
+    p = Path(path)
+    m = _CHECKPOINT.match(p.stem) if p.suffix == ".zip" else None
+    return int(m["steps"]) if m else None
+
+
+def checkpoints(directory: str | os.PathLike[str], prefix: str) -> list[tuple[int, Path]]:
+    """The checkpoints ``<prefix>_<steps>_steps.zip`` in ``directory``, by step count (oldest first)."""
+    d = Path(directory)
+    if not d.is_dir():
+        return []
+    found = []
+    for p in d.glob(f"{_glob_escape(prefix)}_*_steps.zip"):
+        m = _CHECKPOINT.match(p.stem)
+        if m and m["prefix"] == prefix:
+            found.append((int(m["steps"]), p))
+    return sorted(found)
+
+
+def _glob_escape(text: str) -> str:
+    return re.sub(r"([*?\[])", r"[\1]", text)
+
+
+# --- atomic writes -------------------------------------------------------------------------------------
+
+
+def _stage(path: Path, data: bytes) -> Path:
+    """Writes ``data`` to a new temporary file beside ``path`` and flushes it to disk; returns its path."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}-{secrets.token_hex(4)}.tmp")
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+    return tmp
+
+
+def _sync_dir(directory: Path) -> None:
+    """Flushes a folder's entries (the renames) to disk where the platform allows it."""
+    with contextlib.suppress(OSError):
+        fd = os.open(directory, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+@contextlib.contextmanager
+def _staged(items: list[tuple[Path, bytes]]) -> Iterator[list[Path]]:
+    """Stages every file, yields the temporary paths, and removes those not renamed on any failure."""
+    tmps: list[Path] = []
+    try:
+        for path, data in items:
+            tmps.append(_stage(path, data))
+        yield tmps
+    finally:
+        for tmp in tmps:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+
+
+def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
+    """Writes ``path`` atomically: a temporary file in the same folder, flushed, renamed over ``path``.
+    On any failure ``path`` keeps its previous content and the temporary file is removed."""
+    _write_all([(Path(path), data)])
+
+
+def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
+    """`atomic_write_bytes` of UTF-8 text."""
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def atomic_write_json(path: str | os.PathLike[str], obj: Any, indent: int = 2) -> None:
+    """`atomic_write_bytes` of ``obj`` as JSON, with a final newline."""
+    atomic_write_text(path, json.dumps(obj, indent=indent) + "\n")
+
+
+def _write_all(items: list[tuple[Path, bytes]]) -> None:
+    """Writes several files atomically each: all are staged first, then renamed in order. When a rename
+    fails, the files already renamed get their previous content back, so none of them changes."""
+    previous = {path: path.read_bytes() if path.is_file() else None for path, _ in items[:-1]}
+    done: list[Path] = []
+    with _staged(items) as tmps:
+        try:
+            for (path, _), tmp in zip(items, tmps, strict=True):
+                os.replace(tmp, path)
+                done.append(path)
+        except BaseException:
+            for path in done:
+                old = previous[path]
+                with contextlib.suppress(OSError):
+                    if old is None:
+                        os.unlink(path)
+                    else:
+                        os.replace(_stage(path, old), path)
+            raise
+    for directory in {path.parent for path, _ in items}:
+        _sync_dir(directory)
+
+
+# --- saving and loading --------------------------------------------------------------------------------
+
+
+class MissingStatisticsError(FileNotFoundError):
+    """A policy's observation-normalisation statistics are not where the naming rule puts them."""
+
+    def __init__(self, model_path: Path, expected: Path) -> None:
+        self.model_path = model_path
+        self.expected = expected
+        super().__init__(
+            f"{model_path}: its observation-normalisation statistics {expected} are missing (the policy "
+            f"only sees what it was trained on with them; naming rule: {RULE})"
+        )
+
+
+class SpaceMismatchError(ValueError):
+    """A policy's observation or action space differs from the env's."""
+
+
+class StatisticsMismatchError(ValueError):
+    """The statistics beside a policy are not the ones it was saved with."""
+
+
+@dataclass
+class Artifact:
+    """A loaded policy and the statistics that normalise its observations (None: raw observations)."""
+
+    model: Any
+    vecnormalize: Any
+    model_path: Path
+    stats_path: Path | None
+
+
+def _describe(space: Any) -> str:
+    return f"shape {tuple(space.shape)} ({space})" if hasattr(space, "shape") else str(space)
+
+
+def check_spaces(model_path: str | os.PathLike[str], observation_space: Any, action_space: Any,
+                 env_observation_space: Any, env_action_space: Any) -> None:
+    """Raises `SpaceMismatchError` naming both spaces when the policy's spaces differ from the env's."""
+    for what, mine, env in (("observation", observation_space, env_observation_space),
+                            ("action", action_space, env_action_space)):
+        if mine != env:
+            raise SpaceMismatchError(
+                f"{model_path}: the policy's {what} space has {_describe(mine)}, the env's has "
+                f"{_describe(env)}; it was trained on another environment (version) and cannot be used here"
+            )
+
+
+def save(model: Any, path: str | os.PathLike[str], vecnormalize: Any = None) -> tuple[Path, Path | None]:
+    """Saves ``model`` (a stable-baselines3 algorithm) to ``path`` and, when given, the VecNormalize
+    statistics to ``stats_path(path)``, both atomically, the statistics renamed into place first.
+    Returns the two paths."""
+    path = Path(path)
+    buf = io.BytesIO()
+    model.save(buf)
+    items: list[tuple[Path, bytes]] = []
+    stats: Path | None = None
+    if vecnormalize is not None:
+        stats = stats_path(path)
+        data = pickle.dumps(vecnormalize)
+        items.append((stats, data))
+        # The policy names its statistics by content too: a stale or foreign file beside it is refused.
+        with zipfile.ZipFile(buf, "a") as archive:
+            archive.writestr(FINGERPRINT, hashlib.sha256(data).hexdigest())
+    items.append((path, buf.getvalue()))
+    _write_all(items)
+    return path, stats
+
+
+def _fingerprint(model_path: Path) -> str | None:
+    """The SHA-256 of the statistics a policy file was saved with (None: saved without one, as the
+    committed models and stable-baselines3's own files are)."""
+    with zipfile.ZipFile(model_path) as archive:
+        if FINGERPRINT not in archive.namelist():
+            return None
+        return archive.read(FINGERPRINT).decode().strip()
+
+
+def load(model_path: str | os.PathLike[str], venv: Any, *, normalization: bool = True, training: bool = False,
+         algorithm: Any = None, device: str = "cpu", custom_objects: dict[str, Any] | None = None,
+         **kwargs: Any) -> Artifact:
+    """Loads the policy ``model_path`` on the VecEnv ``venv`` with its statistics.
+
+    The policy's observation and action spaces must equal ``venv``'s (`SpaceMismatchError`
+    otherwise). With ``normalization`` (the default) the statistics ``stats_path(model_path)`` must
+    exist (`MissingStatisticsError` otherwise); they wrap ``venv`` in a VecNormalize whose ``training``
+    flag is set as given, and the model runs on it. ``normalization=False`` runs the policy on raw
+    observations, on purpose. ``algorithm`` defaults to PPO; the other keywords go to its ``load``.
+    """
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.save_util import load_from_zip_file
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    algo = PPO if algorithm is None else algorithm
+    path = Path(model_path)
+    data, _, _ = load_from_zip_file(path, device=device, custom_objects=custom_objects)
+    assert data is not None, f"{path} holds no model data"
+    check_spaces(path, data["observation_space"], data["action_space"], venv.observation_space,
+                 venv.action_space)
+    env = venv
+    vn: Any = None
+    stats: Path | None = None
+    if normalization:
+        stats = stats_path(path)
+        if not stats.is_file():
+            raise MissingStatisticsError(path, stats)
+        raw = stats.read_bytes()
+        expected = _fingerprint(path)
+        if expected is not None and hashlib.sha256(raw).hexdigest() != expected:
+            raise StatisticsMismatchError(
+                f"{stats} is not the statistics file {path} was saved with (its SHA-256 differs from the one "
+                f"recorded in the policy file); a policy must be used with its own statistics")
+        vn = pickle.loads(raw)  # as VecNormalize.load reads it
+        if not isinstance(vn, VecNormalize):
+            raise TypeError(f"{stats} holds a {type(vn).__name__}, not VecNormalize statistics")
+        if vn.observation_space != venv.observation_space:
+            raise SpaceMismatchError(
+                f"{stats}: the statistics are of observations with {_describe(vn.observation_space)}, the "
+                f"env's have {_describe(venv.observation_space)}")
+        vn.set_venv(venv)
+        vn.training = training
+        env = vn
+    model = algo.load(str(path), env=env, device=device, custom_objects=custom_objects, **kwargs)
+    return Artifact(model=model, vecnormalize=vn, model_path=path, stats_path=stats)
