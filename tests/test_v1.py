@@ -1,0 +1,184 @@
+"""`QuadCone-v1`, the realistic preset, through the Python API: env checkers in every mode and fault
+setting, the vector envs against the single env, keyword errors, the episode's draws in `info`, copies,
+and a docstring that documents every option."""
+
+from __future__ import annotations
+
+import copy
+import pickle
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import quadcone_gym  # noqa: F401
+from quadcone_gym import _core
+from quadcone_gym.envs.quadcone import QuadConeEnv
+from quadcone_gym.sb3 import QuadConeSB3VecEnv
+
+MODES = ("healthy", "rotor_loss", "fault_injection")
+FAULTS: list[dict[str, Any]] = [
+    {},
+    {"failed_rotors": "all"},
+    {"failed_rotors": [2]},
+    {"failed_rotors": [1, 3]},
+    {"failed_rotors": [3, 4]},
+    {"failed_rotors": [1, 2, 4]},
+    {"failed_rotors": "none", "rotor_effectiveness": (0.5, 1.0, 1.0, 0.8), "stuck_cones": [2]},
+    {"action_delay": 7, "fault_at_start_probability": 1.0},
+]
+
+
+@pytest.mark.parametrize("mode", MODES)
+@pytest.mark.parametrize("faults", FAULTS, ids=lambda f: ",".join(f"{k}={v}" for k, v in f.items()) or "default")
+def test_gymnasium_and_sb3_env_checkers_pass_for_v1(mode: str, faults: dict[str, Any]) -> None:
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    env = gym.make("QuadCone-v1", mode=mode, fault_window=(0.0, 0.05), **faults)
+    check_env(env.unwrapped, skip_render_check=True)
+    sb3_check_env(QuadConeEnv(preset="v1", mode=mode, **faults), warn=True)
+    obs, info = env.reset(seed=4)
+    assert obs.shape == (38,)
+    for _ in range(20):
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        assert env.observation_space.contains(obs)
+        if terminated or truncated:
+            break
+    env.close()
+
+
+def test_v1_is_the_documented_preset_and_differs_from_v0() -> None:
+    v0 = gym.make("QuadCone-v0").unwrapped._core.config()
+    v1 = gym.make("QuadCone-v1").unwrapped._core.config()
+    assert v0["failed_rotors"] == "all" and v1["failed_rotors"] == "random"
+    assert v1["motor_tau_range"] == (0.01, 0.05) and v0["motor_tau_range"] is None
+    assert v1["gust_max"] == 0.5 and v1["randomize_mass"] == 0.15 and v1["noise_position"] > 0
+    assert v1["observation"] == "v1" and v0["observation"] == "v0"
+    assert gym.spec("QuadCone-v1").max_episode_steps == gym.spec("QuadCone-v0").max_episode_steps == 1000
+    # Every part can be switched off by keyword: v1 with everything off flies exactly like v0.
+    off = dict(failed_rotors="all", fault_at_start_probability=0.0, motor_tau_range=None, observation="v0",
+               noise_position=0.0, noise_velocity=0.0, noise_attitude=0.0, noise_body_rates=0.0,
+               noise_cone_angles=0.0, noise_motor_rates=0.0, bias_body_rates=0.0, randomize_mass=0.0,
+               randomize_inertia=0.0, randomize_k_f=0.0, randomize_k_m=0.0, gust_max=0.0)
+    a = gym.make("QuadCone-v0", mode="fault_injection")
+    b = gym.make("QuadCone-v1", **off)
+    assert b.unwrapped._core.config()["motor_tau_range"] == (0.01, 0.05), "None keeps the preset's value"
+    b = gym.make("QuadCone-v1", **dict(off, motor_tau_range=(0.0, 0.0)))
+    oa, _ = a.reset(seed=1)
+    ob, _ = b.reset(seed=1)
+    assert np.array_equal(oa, ob)
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        act = rng.uniform(-1, 1, 8).astype(np.float32)
+        ra, rb = a.step(act), b.step(act)
+        assert np.array_equal(ra[0], rb[0]) and ra[1:4] == rb[1:4]
+        if ra[2] or ra[3]:
+            break
+
+
+def single_trajectory(seed: int, actions: np.ndarray) -> list[np.ndarray]:
+    env = gym.make("QuadCone-v1")
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    for a in actions:
+        obs, *_ = env.step(a)
+        out.append(obs)
+    return out
+
+
+def test_vector_envs_match_the_single_v1_env_bitwise() -> None:
+    n, steps = 4, 40
+    rng = np.random.default_rng(3)
+    actions = rng.uniform(-1, 1, (steps, n, 8)).astype(np.float32)
+    vec = gym.make_vec("QuadCone-v1", num_envs=n, vectorization_mode="vector_entry_point")
+    obs, _ = vec.reset(seed=100)
+    trace = [obs]
+    for t in range(steps):
+        obs, *_ = vec.step(actions[t])
+        trace.append(obs)
+    sb3 = QuadConeSB3VecEnv(n, preset="v1")
+    sb3.seed(100)
+    sb3_trace = [sb3.reset()]
+    for t in range(steps):
+        sb3.step_async(actions[t])
+        sb3_trace.append(sb3.step_wait()[0])
+    for i in range(n):
+        single = single_trajectory(100 + i, actions[:, i])
+        # Up to the first episode end the three agree (their autoresets differ in timing).
+        for t, o in enumerate(single):
+            assert np.array_equal(o, trace[t][i]), f"vector env, sub-env {i}, step {t}"
+            assert np.array_equal(o, sb3_trace[t][i]), f"SB3 VecEnv, sub-env {i}, step {t}"
+
+
+def test_reset_info_has_the_episode_draws() -> None:
+    env = gym.make("QuadCone-v1")
+    _, info = env.reset(seed=5)
+    s = info["scenario"]
+    nominal = _core.default_params()
+    assert abs(s["mass"] / nominal["mass"] - 1) <= 0.15 and s["mass"] != nominal["mass"]
+    assert 0.01 <= s["cone_motor_tau"] <= 0.05 and 0.01 <= s["rotor_motor_tau"] <= 0.05
+    assert set(s["failed_rotors"]) <= {1, 2, 3, 4}
+    assert len(s["gusts"]) == 2 and all(np.linalg.norm(g[2]) <= 0.5 * s["mass"] * 9.8 for g in s["gusts"])
+    _, again = env.reset(seed=5)
+    assert again["scenario"] == s
+    _, other = env.reset(seed=6)
+    assert other["scenario"] != s
+
+
+def test_keyword_errors_name_the_argument() -> None:
+    with pytest.raises(TypeError, match="frobnicate"):
+        QuadConeEnv(preset="v1", frobnicate=1)
+    with pytest.raises(TypeError, match="noise_position must be a real number"):
+        QuadConeEnv(preset="v1", noise_position="loud")
+    with pytest.raises(ValueError, match=r"failed_rotors = \(0\)"):
+        QuadConeEnv(preset="v1", failed_rotors=[0])
+    with pytest.raises(ValueError, match="rotor_effectiveness"):
+        QuadConeEnv(preset="v1", rotor_effectiveness=(1.0, 1.0, 2.0, 1.0))
+    with pytest.raises(ValueError, match="motor_tau_range"):
+        QuadConeEnv(preset="v1", motor_tau_range=(0.05, 0.01))
+    with pytest.raises(ValueError, match="preset"):
+        QuadConeEnv(preset="v7")
+    # numpy scalars and arrays are accepted like Python numbers and sequences.
+    env = QuadConeEnv(preset="v1", gust_max=np.float32(0.25), failed_rotors=np.array([1, 2]), action_delay=np.int64(3))
+    cfg = env._core.config()
+    assert cfg["gust_max"] == pytest.approx(0.25) and cfg["failed_rotors"] == (1, 2) and cfg["action_delay"] == 3
+
+
+@pytest.mark.parametrize("how", ["pickle", "deepcopy"])
+def test_v1_copies_continue_exactly(how: str) -> None:
+    env = gym.make("QuadCone-v1", action_delay=5, wind_max=0.1).unwrapped
+    env.reset(seed=9)
+    rng = np.random.default_rng(9)
+    for _ in range(30):
+        env.step(rng.uniform(-1, 1, 8).astype(np.float32))
+    twin = pickle.loads(pickle.dumps(env)) if how == "pickle" else copy.deepcopy(env)
+    for _ in range(50):
+        a = rng.uniform(-1, 1, 8).astype(np.float32)
+        x, y = env.step(a), twin.step(a)
+        assert np.array_equal(x[0], y[0]) and x[1:4] == y[1:4]
+        assert x[4]["applied_rates"].tolist() == y[4]["applied_rates"].tolist()
+        if x[2] or x[3]:
+            break
+
+
+def test_the_docstring_documents_every_option_with_its_unit_and_defaults() -> None:
+    doc = QuadConeEnv.__doc__ or ""
+    v0 = QuadConeEnv()._core.config()
+    v1 = QuadConeEnv(preset="v1")._core.config()
+    rows = {line.split("|")[1].strip(): line for line in doc.splitlines() if line.strip().startswith("| `")}
+    for name, unit, meaning in _core.ENV_KEYWORDS:
+        row = rows.get(f"`{name}`")
+        assert row is not None, f"{name} is not in the arguments table"
+        cells = [c.strip() for c in row.split("|")[1:-1]]
+        assert cells[1] == unit and cells[2] == meaning
+        if name != "preset":
+            assert cells[3] != cells[4] or v0.get(name) == v1.get(name), name
+    for section in ("## Observation Space", "## Arguments", "## Version History", "- v1:"):
+        assert section in doc
+    # The observation tables are the core's layout.
+    for core in (QuadConeEnv()._core, QuadConeEnv(preset="v1")._core):
+        for name, start, length, _, _ in core.observation_layout():
+            index = str(start) if length == 1 else f"{start}-{start + length - 1}"
+            assert f"| {index} |" in doc and f"(`{name}`)" in doc
