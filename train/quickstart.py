@@ -5,7 +5,8 @@
 Trains PPO in `rotor_loss` mode (all four rotor motors dead) with `train/train.py`, then runs
 `train/evaluate.py` on it by the evaluation protocol (reset seeds 1000-1099) beside the paper's open-loop
 inputs and zero action, and prints the fault-mode hover reward and success rate. The committed policies in
-`models/` were trained the same way on the full budgets of `train/hyperparams/`.
+`models/` were trained the same way on the full budgets of `train/hyperparams/`. After Ctrl-C during the
+training, `python train/train.py --resume runs/quickstart/model` finishes it (see `train/train.py`).
 """
 
 from __future__ import annotations
@@ -17,6 +18,17 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+
+
+def run(cmd: list[str]) -> int:
+    """Runs a step of the quickstart and returns its exit code. Ctrl-C reaches the child too (same
+    terminal): wait for it, so that train.py can save the run instead of being killed mid-save."""
+    proc = subprocess.Popen(cmd)
+    while True:
+        try:
+            return proc.wait()
+        except KeyboardInterrupt:
+            continue
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -31,11 +43,19 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--episodes must be in 1..100, got {args.episodes}")
     model_dir = args.out / "model"
     eval_dir = args.out / "evaluation"
-    subprocess.run([sys.executable, str(HERE / "train.py"), "--mode", "rotor_loss", "--timesteps",
-                    str(args.timesteps), "--out", str(model_dir), "--tensorboard-log", ""], check=True)
-    subprocess.run([sys.executable, str(HERE / "evaluate.py"), "--modes", "rotor_loss", "--model",
-                    f"rotor_loss={model_dir / 'model.zip'}", "--episodes", str(args.episodes), "--out",
-                    str(eval_dir), "--plot-episodes", "0"], check=True)
+    rc = run([sys.executable, str(HERE / "train.py"), "--mode", "rotor_loss", "--timesteps",
+              str(args.timesteps), "--out", str(model_dir), "--tensorboard-log", ""])
+    if rc != 0:
+        print(f"training stopped (exit code {rc}); finish it and evaluate it with\n"
+              f"  python {HERE / 'train.py'} --resume {model_dir}\n"
+              f"  python {HERE / 'evaluate.py'} --modes rotor_loss --model rotor_loss={model_dir / 'model.zip'}",
+              file=sys.stderr)
+        return rc
+    rc = run([sys.executable, str(HERE / "evaluate.py"), "--modes", "rotor_loss", "--model",
+              f"rotor_loss={model_dir / 'model.zip'}", "--episodes", str(args.episodes), "--out",
+              str(eval_dir), "--plot-episodes", "0"])
+    if rc != 0:
+        return rc
     rows = json.loads((eval_dir / "results.json").read_text())["rows"]
     print(f"\nFault-mode (rotor_loss) hover, reset seeds 1000-{999 + args.episodes}:")
     for row in rows:

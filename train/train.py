@@ -5,26 +5,48 @@ short (``--timesteps 20000``) so that the whole loop (training, periodic evaluat
 saving) finishes in a couple of minutes; ``--full-budget`` uses the YAML ``n_timesteps`` instead, the
 budget of the committed models under ``models/``.
 
-Written to ``--out``: ``model.zip`` (last policy), ``vecnormalize.pkl`` (observation/reward
-normalisation statistics, when ``normalize`` is on), ``best_model.zip`` and ``best_vecnormalize.pkl``
-(the policy with the best mean return on the periodic evaluation) and ``training.json`` (command,
-hyperparameters, wall time; for a fine-tuned model the whole chain of commands). Checkpoints and
-evaluation logs go under ``--run-dir``, TensorBoard logs under ``--tensorboard-log``. Training and
-periodic-evaluation seeds must avoid 1000-1099, the reset seeds of the reported evaluation.
+A policy and its observation/reward normalisation statistics (when ``normalize`` is on) are one
+artifact: the statistics are named from the policy file by one rule (``quadcone_gym.artifacts``),
+and every file is written atomically (a temporary file renamed into place: a kill mid-write leaves the
+previous file). Written to ``--out``:
+
+- ``model.zip`` and ``vecnormalize.pkl``: the last policy and its statistics;
+- ``best_model.zip`` and ``best_vecnormalize.pkl``: the policy with the best mean return on the periodic
+  evaluation, saved as soon as it is found;
+- ``training.json``: the run's record, kept up to date from the start: command and arguments,
+  hyperparameters, step counts, wall time, ``status`` (``running``, ``interrupted`` or ``finished``),
+  the latest save; for a fine-tuned model the whole chain of commands, for a resumed run each segment.
+
+Under ``--run-dir``: ``checkpoints/ppo_<mode>_<steps>_steps.zip`` with
+``checkpoints/ppo_<mode>_vecnormalize_<steps>_steps.pkl``, taken between rollouts (after an update) once
+every ``--checkpoint-freq`` steps and at the end, and the periodic evaluation's ``eval/evaluations.npz``.
+TensorBoard logs go under ``--tensorboard-log``. Training and periodic-evaluation seeds must avoid
+1000-1099, the reset seeds of the reported evaluation.
+
+Interruption: SIGINT (Ctrl-C) or SIGTERM stops training at the next environment step, saves the state
+after the last completed update (weights, statistics and step count; the steps collected since are
+dropped) as ``model.zip`` and ``vecnormalize.pkl``, marks ``training.json`` interrupted, and exits with
+128 + the signal number. A second signal stops at once, without saving. ``--resume OUT`` continues the
+run whose ``--out`` is OUT from its latest save (the interrupted save, or the latest checkpoint after a
+kill): weights, statistics, step counter and schedules, with the run's own settings, up to its original
+budget; ``training.json`` records each segment of the chain.
 
 Example::
 
     python train/train.py --mode rotor_loss --out runs/rotor_loss_demo
+    python train/train.py --resume runs/rotor_loss_demo      # after Ctrl-C
     tensorboard --logdir runs/tensorboard
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import os
 import platform
 import shlex
+import signal
 import sys
 import time
 from pathlib import Path
@@ -34,15 +56,11 @@ import numpy as np
 import torch
 import yaml
 from stable_baselines3 import PPO
-from stable_baselines3.common.callbacks import (
-    BaseCallback,
-    CallbackList,
-    CheckpointCallback,
-    EvalCallback,
-)
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalCallback
 from stable_baselines3.common.vec_env import VecEnv, VecMonitor, VecNormalize
 
 import quadcone_gym
+from quadcone_gym import artifacts
 from quadcone_gym.sb3 import QuadConeSB3VecEnv
 
 HERE = Path(__file__).resolve().parent
@@ -53,6 +71,8 @@ MAX_EPISODE_STEPS = 1000
 RESERVED_SEEDS = range(1000, 1100)
 #: Keys of the YAML file that are not PPO constructor arguments.
 NON_PPO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "normalize_kwargs")
+#: Options that may accompany --resume: they concern this process, not the run.
+RESUME_OPTIONS = ("--resume", "--no-progress-bar", "--verbose", "--torch-threads", "--device")
 
 
 def load_hyperparams(path: Path) -> dict[str, Any]:
@@ -88,6 +108,18 @@ def check_seed_range(first: int, count: int, what: str) -> None:
         )
 
 
+def segment_seed(seed: int, n_envs: int, segment: int) -> int:
+    """The first training seed of segment ``segment`` of a resumed run (0: the run's own ``--seed``):
+    the next block of ``n_envs`` seeds after the previous segment's, skipping 1000-1099, so that a
+    resumed run does not replay the episodes it started with."""
+    first = seed
+    for _ in range(segment):
+        first += n_envs
+        if first <= RESERVED_SEEDS[-1] and first + n_envs - 1 >= RESERVED_SEEDS[0]:
+            first = RESERVED_SEEDS[-1] + 1
+    return first
+
+
 def make_vec_env(mode: str, n_envs: int, seed: int) -> VecMonitor:
     """The native SB3 VecEnv of ``QuadCone-v0`` (sub-env i seeded ``seed + i``) inside a VecMonitor."""
     venv = QuadConeSB3VecEnv(n_envs, mode=mode, max_episode_steps=MAX_EPISODE_STEPS)
@@ -95,35 +127,130 @@ def make_vec_env(mode: str, n_envs: int, seed: int) -> VecMonitor:
     return VecMonitor(venv)
 
 
-class SaveVecNormalizeCallback(BaseCallback):
-    """Saves the training env's VecNormalize statistics beside EvalCallback's new best model."""
+class RunRecord:
+    """``training.json`` of a run: kept in memory and rewritten atomically whenever it changes."""
 
-    def __init__(self, path: Path) -> None:
-        super().__init__()
+    def __init__(self, path: Path, data: dict[str, Any]) -> None:
         self.path = path
+        self.data = data
 
-    def _on_step(self) -> bool:
-        vn = self.model.get_vec_normalize_env()
-        if vn is not None:
-            vn.save(str(self.path))
-        return True
+    @property
+    def segment(self) -> dict[str, Any]:
+        segment: dict[str, Any] = self.data["segments"][-1]
+        return segment
+
+    def update(self, **fields: Any) -> None:
+        self.data.update(fields)
+        wall = sum(float(s.get("wall_time_s") or 0.0) for s in self.data["segments"])
+        self.data["wall_time_s"] = round(wall, 1)
+        self.data["total_wall_time_s"] = round(float(self.data.get("prior_wall_time_s", 0.0)) + wall, 1)
+        artifacts.atomic_write_json(self.path, self.data)
 
 
-class MoveBestModelCallback(BaseCallback):
-    """Renames EvalCallback's ``best_model.zip`` (written in ``eval_dir``) into ``out``."""
+class RunSaver(BaseCallback):
+    """Checkpoints, the best model and the state to keep on SIGINT/SIGTERM.
 
-    def __init__(self, eval_dir: Path, out: Path) -> None:
+    At the start of every rollout the weights (just updated), the step count and the normalisation
+    statistics are one consistent state: a checkpoint is written then when one is due. The statistics and
+    step count are also remembered there, so that a stop in the middle of the next rollout saves that
+    state: the steps collected since are dropped, since the update they would feed has not happened.
+    """
+
+    def __init__(self, record: RunRecord, out: Path, checkpoint_dir: Path, prefix: str, start: int,
+                 freq: int, started: float) -> None:
         super().__init__()
-        self.eval_dir = eval_dir
+        self.record = record
         self.out = out
+        self.checkpoint_dir = checkpoint_dir
+        self.prefix = prefix
+        self.start = start
+        self.freq = freq
+        self.started = started
+        self.signal: int | None = None
+        self.stopped = False
+        self.boundary_steps: int | None = None
+        self.boundary_stats: tuple[Any, Any] | None = None
+
+    def request_stop(self, signum: int) -> None:
+        self.signal = signum
+
+    def next_checkpoint_after(self, steps: int) -> int:
+        return self.start + ((steps - self.start) // self.freq + 1) * self.freq
+
+    def _on_training_start(self) -> None:
+        self.next_checkpoint = self.next_checkpoint_after(self.model.num_timesteps) if self.freq else None
+
+    def _on_rollout_start(self) -> None:
+        vn = self.model.get_vec_normalize_env()
+        self.boundary_steps = int(self.model.num_timesteps)
+        self.boundary_stats = (copy.deepcopy(vn.obs_rms), copy.deepcopy(vn.ret_rms)) if vn is not None else None
+        self.checkpoint_if_due()
 
     def _on_step(self) -> bool:
+        if self.signal is not None:
+            self.stopped = True
+            return False
         return True
 
-    def _on_training_end(self) -> None:
-        src = self.eval_dir / "best_model.zip"
-        if src.exists():
-            os.replace(src, self.out / "best_model.zip")
+    def checkpoint_if_due(self) -> None:
+        steps = int(self.model.num_timesteps)
+        if self.next_checkpoint is None or steps < self.next_checkpoint:
+            return
+        self.checkpoint_dir.mkdir(parents=True, exist_ok=True)
+        path, _ = artifacts.save(self.model, artifacts.checkpoint_path(self.checkpoint_dir, self.prefix, steps),
+                                 self.model.get_vec_normalize_env())
+        self.next_checkpoint = self.next_checkpoint_after(steps)
+        self.saved(path, steps)
+
+    def saved(self, path: Path, steps: int, **fields: Any) -> None:
+        """Records the latest save (and this segment's progress) in training.json."""
+        self.record.segment.update(end_timesteps=steps, wall_time_s=round(time.time() - self.started, 1))
+        self.record.update(latest_save={"model": os.path.relpath(path, self.out), "num_timesteps": steps},
+                           num_timesteps_model=steps, **fields)
+
+    def restore_boundary(self) -> None:
+        """Puts the model's step count and the statistics back to the start of the interrupted rollout."""
+        assert self.boundary_steps is not None
+        self.model.num_timesteps = self.boundary_steps
+        vn = self.model.get_vec_normalize_env()
+        if vn is not None and self.boundary_stats is not None:
+            vn.obs_rms, vn.ret_rms = self.boundary_stats
+
+
+class SaveBestCallback(BaseCallback):
+    """Called by EvalCallback on a new best mean return: saves the policy with its statistics as
+    ``best_model.zip`` and ``best_vecnormalize.pkl`` and records it in training.json."""
+
+    def __init__(self, out: Path, record: RunRecord) -> None:
+        super().__init__()
+        self.out = out
+        self.record = record
+
+    def _on_step(self) -> bool:
+        artifacts.save(self.model, self.out / "best_model.zip", self.model.get_vec_normalize_env())
+        parent = self.parent
+        assert isinstance(parent, EvalCallback)
+        self.record.update(best_model={"model": "best_model.zip",
+                                       "mean_reward": float(parent.best_mean_reward),
+                                       "num_timesteps": int(self.model.num_timesteps)})
+        return True
+
+
+def restore_evaluations(callback: EvalCallback, log: Path, best: dict[str, Any] | None) -> None:
+    """A resumed run's EvalCallback continues the evaluation log and the best return so far."""
+    if best is not None:
+        callback.best_mean_reward = float(best["mean_reward"])
+    if not log.is_file():
+        return
+    try:
+        with np.load(log) as d:
+            timesteps, results, lengths = d["timesteps"], d["results"], d["ep_lengths"]
+    except Exception as exc:  # a log cut by a kill: keep going without it
+        print(f"warning: could not read {log} ({exc}); the evaluation log restarts", file=sys.stderr)
+        return
+    callback.evaluations_timesteps = [int(t) for t in timesteps]
+    callback.evaluations_results = [[float(r) for r in row] for row in results]
+    callback.evaluations_length = [[int(n) for n in row] for row in lengths]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -148,7 +275,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tensorboard-log", type=str, default="runs/tensorboard",
                    help="TensorBoard log directory ('' to disable)")
     p.add_argument("--init-model", type=Path, default=None,
-                   help="fine-tune from this model.zip (its vecnormalize.pkl beside it is loaded too)")
+                   help="fine-tune from this policy; its statistics are loaded too (vecnormalize.pkl beside "
+                        "model.zip, <prefix>_vecnormalize_<steps>_steps.pkl beside a checkpoint), and their "
+                        "absence is an error")
+    p.add_argument("--fresh-statistics", action="store_true",
+                   help="with --init-model: start new normalisation statistics instead of the model's")
+    p.add_argument("--resume", type=Path, default=None, metavar="OUT",
+                   help="continue the interrupted or killed run whose --out is OUT from its latest save, with "
+                        "its own settings, up to its original budget (only --no-progress-bar, --verbose, "
+                        "--torch-threads and --device may be given beside it)")
     p.add_argument("--eval-freq", type=int, default=None,
                    help="evaluate every this many environment steps (0 to disable; default: a fifth of "
                         "the budget, at most 50000)")
@@ -156,8 +291,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--eval-seed", type=int, default=5000,
                    help="first reset seed of the periodic evaluation env (must avoid 1000-1099)")
     p.add_argument("--checkpoint-freq", type=int, default=None,
-                   help="save a checkpoint every this many environment steps (0 to disable; default: a "
-                        "quarter of the budget, at most 250000)")
+                   help="save a checkpoint every this many environment steps, at the next update (0 to "
+                        "disable; default: a quarter of the budget, at most 250000)")
     p.add_argument("--torch-threads", type=int, default=1, help="torch.set_num_threads")
     p.add_argument("--device", default="cpu", help="torch device")
     p.add_argument("--no-progress-bar", action="store_true", help="disable the tqdm/rich progress bar")
@@ -172,9 +307,50 @@ def default_run_dir(out: Path) -> Path:
     return Path("runs") / out.name
 
 
+def resume_arguments(parser: argparse.ArgumentParser, argv: list[str],
+                     args: argparse.Namespace) -> tuple[argparse.Namespace, dict[str, Any]]:
+    """The arguments of the run to resume (its recorded ones, with this command's process options) and
+    its training.json."""
+    for token in argv:
+        name = token.split("=", 1)[0]
+        if name.startswith("-") and name not in RESUME_OPTIONS:
+            parser.error(f"--resume continues a run with its own settings (from its training.json); {name} "
+                         f"cannot be given beside it (allowed: {', '.join(RESUME_OPTIONS[1:])})")
+    out: Path = args.resume
+    path = out / "training.json"
+    if not path.is_file():
+        parser.error(f"--resume: no {path}; give the --out directory of the run to resume")
+    record = json.loads(path.read_text())
+    if "argv" not in record or "status" not in record:
+        parser.error(f"--resume: {path} was written by a train.py that could not resume runs")
+    if record["status"] == "finished":
+        parser.error(f"--resume: the run in {out} has finished ({record['num_timesteps_model']} steps); "
+                     "nothing to resume")
+    original = parser.parse_args(record["argv"])
+    cwd = Path(record["cwd"])
+
+    def rebase(p: Path | None) -> Path | None:
+        return p if p is None or p.is_absolute() else cwd / p
+
+    original.out = out
+    original.run_dir = out / record["run_dir"]
+    original.hyperparams = rebase(original.hyperparams)
+    original.init_model = rebase(original.init_model)
+    if original.tensorboard_log:
+        original.tensorboard_log = str(rebase(Path(original.tensorboard_log)))
+    for name in ("no_progress_bar", "verbose", "torch_threads", "device"):
+        setattr(original, name, getattr(args, name))
+    original.resume = out
+    return original, record
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
+    prior_record: dict[str, Any] | None = None
+    if args.resume is not None:
+        args, prior_record = resume_arguments(parser, argv, args)
     for name in ("timesteps", "n_envs", "torch_threads", "eval_episodes"):
         value = getattr(args, name)
         if value is not None and value < 1:
@@ -183,8 +359,11 @@ def main(argv: list[str] | None = None) -> int:
         value = getattr(args, name)
         if value is not None and value < 0:
             parser.error(f"--{name.replace('_', '-')} must be >= 0 (0 disables it), got {value}")
-    if args.init_model is not None and not args.init_model.is_file():
+    resuming_a_save = prior_record is not None and prior_record.get("latest_save") is not None
+    if args.init_model is not None and not args.init_model.is_file() and not resuming_a_save:
         parser.error(f"--init-model: no such model file {args.init_model}")
+    if args.fresh_statistics and args.init_model is None:
+        parser.error("--fresh-statistics only applies to --init-model")
     if args.hyperparams is not None and not args.hyperparams.is_file():
         parser.error(f"--hyperparams: no such file {args.hyperparams}")
     torch.set_num_threads(args.torch_threads)
@@ -216,97 +395,174 @@ def main(argv: list[str] | None = None) -> int:
     # The rollout buffer holds n_steps * n_envs samples; keep batch_size a divisor when --n-envs shrinks it.
     if "batch_size" in ppo_kwargs:
         ppo_kwargs["batch_size"] = min(int(ppo_kwargs["batch_size"]), ppo_kwargs["n_steps"] * n_envs)
+    hp_record = {k: (v if isinstance(v, (int, float, str, bool, type(None))) else repr(v)) for k, v in hp.items()}
+    if prior_record is not None and prior_record["hyperparams"] != hp_record:
+        parser.error(f"--resume: {hp_path} has changed since the run started; restore it to resume")
 
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     run_dir = args.run_dir or default_run_dir(out)
     run_dir.mkdir(parents=True, exist_ok=True)
 
-    env: VecEnv = make_vec_env(args.mode, n_envs, args.seed)
-    if normalize:
-        if args.init_model is not None and (args.init_model.parent / "vecnormalize.pkl").exists():
-            env = VecNormalize.load(str(args.init_model.parent / "vecnormalize.pkl"), env)
-            env.training = True
-        else:
-            env = VecNormalize(env, gamma=float(ppo_kwargs.get("gamma", 0.99)), **norm_kwargs)
-
+    # What to start from: the resumed run's latest save, the model to fine-tune, or nothing.
+    latest = prior_record.get("latest_save") if prior_record is not None else None
+    segment = len(prior_record["segments"]) if prior_record is not None else 0
+    seed = segment_seed(args.seed, n_envs, segment)
+    env: VecEnv = make_vec_env(args.mode, n_envs, seed)
     tb_log = args.tensorboard_log or None
-    if args.init_model is not None:
-        # Fine-tuning: keep the loaded networks, take the schedule-free hyperparameters from the YAML.
-        custom = {k: ppo_kwargs[k] for k in ("learning_rate", "clip_range", "ent_coef", "gamma",
-                                             "gae_lambda", "n_epochs", "batch_size", "n_steps",
-                                             "vf_coef", "max_grad_norm") if k in ppo_kwargs}
-        model = PPO.load(str(args.init_model), env=env, device=args.device, custom_objects=custom,
-                         tensorboard_log=tb_log, verbose=args.verbose)
-        model.set_random_seed(args.seed)
+    load_kw: dict[str, Any] = {"device": args.device, "tensorboard_log": tb_log, "verbose": args.verbose}
+    try:
+        if latest is not None:
+            # Resuming: the save carries the run's own hyperparameters and schedules.
+            loaded = artifacts.load(out / latest["model"], env, normalization=normalize, training=True, **load_kw)
+        elif args.init_model is not None:
+            # Fine-tuning: keep the loaded networks, take the schedule-free hyperparameters from the YAML.
+            custom = {k: ppo_kwargs[k] for k in ("learning_rate", "clip_range", "ent_coef", "gamma",
+                                                 "gae_lambda", "n_epochs", "batch_size", "n_steps",
+                                                 "vf_coef", "max_grad_norm") if k in ppo_kwargs}
+            if normalize and args.fresh_statistics:
+                env = VecNormalize(env, gamma=float(ppo_kwargs.get("gamma", 0.99)), **norm_kwargs)
+            loaded = artifacts.load(args.init_model, env, normalization=normalize and not args.fresh_statistics,
+                                    training=True, custom_objects=custom, **load_kw)
+        else:
+            loaded = None
+    except artifacts.MissingStatisticsError as exc:
+        hint = ("pass --fresh-statistics to fine-tune it with new statistics" if latest is None
+                else "the save is incomplete")
+        parser.error(f"{exc}; {hint}")
+    except (artifacts.SpaceMismatchError, artifacts.StatisticsMismatchError) as exc:
+        parser.error(str(exc))
+    if loaded is not None:
+        model = loaded.model
+        model.set_random_seed(seed)
     else:
-        model = PPO(hp.get("policy", "MlpPolicy"), env, seed=args.seed, device=args.device,
+        if normalize:
+            env = VecNormalize(env, gamma=float(ppo_kwargs.get("gamma", 0.99)), **norm_kwargs)
+        model = PPO(hp.get("policy", "MlpPolicy"), env, seed=seed, device=args.device,
                     tensorboard_log=tb_log, verbose=args.verbose, **ppo_kwargs)
 
-    callbacks: list[BaseCallback] = []
-    if args.checkpoint_freq > 0:
-        callbacks.append(CheckpointCallback(
-            save_freq=max(args.checkpoint_freq // n_envs, 1), save_path=str(run_dir / "checkpoints"),
-            name_prefix=f"ppo_{args.mode}", save_vecnormalize=normalize))
+    command = " ".join(shlex.quote(a) for a in [sys.executable.split("/")[-1], sys.argv[0], *argv])
+    start_steps = int(model.num_timesteps)
+    started = time.time()
+    if prior_record is None:
+        # A fine-tuned model's record carries the whole chain of commands that produced it.
+        prior: dict[str, Any] = {}
+        if args.init_model is not None and (args.init_model.parent / "training.json").exists():
+            with open(args.init_model.parent / "training.json") as f:
+                prior = json.load(f)
+        data: dict[str, Any] = {
+            "status": "running",
+            "command": command,
+            "argv": argv,
+            "cwd": os.getcwd(),
+            "mode": args.mode,
+            "timesteps": total,
+            "start_timesteps": start_steps,
+            "target_timesteps": start_steps + total,
+            "num_timesteps_model": start_steps,
+            "n_envs": n_envs,
+            "seed": args.seed,
+            "init_model": str(args.init_model) if args.init_model else None,
+            "fresh_statistics": bool(args.fresh_statistics),
+            "run_dir": os.path.relpath(run_dir, out),
+            "hyperparams_file": str(hp_path.relative_to(HERE.parent) if hp_path.is_relative_to(HERE.parent)
+                                    else hp_path),
+            "hyperparams": hp_record,
+            "latest_save": None,
+            "segments": [],
+            "commands": [*prior.get("commands", [prior["command"]] if "command" in prior else []), command],
+            "total_timesteps": int(prior.get("total_timesteps", prior.get("timesteps", 0))) + total,
+            "prior_wall_time_s": float(prior.get("total_wall_time_s", prior.get("wall_time_s", 0.0))),
+        }
+    else:
+        data = prior_record
+        previous = data["segments"][-1]
+        if previous["status"] == "running":  # killed outright: it ended at its latest save
+            previous["status"] = "killed"
+        data["commands"].append(command)
+        data["status"] = "running"
+    data["segments"].append({"command": command, "status": "running", "seed": seed,
+                             "resumed_from": latest, "start_timesteps": start_steps,
+                             "end_timesteps": start_steps, "wall_time_s": 0.0})
+    record = RunRecord(out / "training.json", data)
+    record.update(torch_threads=args.torch_threads, cpu_count=os.cpu_count(), platform=platform.platform(),
+                  versions={"quadcone_gym": quadcone_gym.__version__, "torch": torch.__version__,
+                            "stable_baselines3": __import__("stable_baselines3").__version__,
+                            "numpy": np.__version__})
+    target = int(data["target_timesteps"])
+
+    saver = RunSaver(record, out, run_dir / "checkpoints", f"ppo_{args.mode}", int(data["start_timesteps"]),
+                     args.checkpoint_freq, started)
+    callbacks: list[BaseCallback] = [saver]
     if args.eval_freq > 0:
         eval_env: VecEnv = make_vec_env(args.mode, 1, args.eval_seed)
         if normalize:
             eval_env = VecNormalize(eval_env, training=False, norm_reward=False,
                                     gamma=float(ppo_kwargs.get("gamma", 0.99)))
         eval_dir = run_dir / "eval"
-        callbacks.append(EvalCallback(
+        eval_callback = EvalCallback(
             eval_env, n_eval_episodes=args.eval_episodes, eval_freq=max(args.eval_freq // n_envs, 1),
-            deterministic=True, best_model_save_path=str(eval_dir), log_path=str(eval_dir),
-            callback_on_new_best=SaveVecNormalizeCallback(out / "best_vecnormalize.pkl") if normalize
-            else None, verbose=args.verbose))
-        callbacks.append(MoveBestModelCallback(eval_dir, out))
+            deterministic=True, best_model_save_path=None, log_path=str(eval_dir),
+            callback_on_new_best=SaveBestCallback(out, record), verbose=args.verbose)
+        if prior_record is not None:
+            restore_evaluations(eval_callback, eval_dir / "evaluations.npz", data.get("best_model"))
+        callbacks.append(eval_callback)
 
-    command = " ".join(shlex.quote(a) for a in [sys.executable.split("/")[-1], *sys.argv])
-    start = time.time()
-    model.learn(total_timesteps=total, callback=CallbackList(callbacks),
-                progress_bar=not args.no_progress_bar, tb_log_name=f"ppo_{args.mode}",
-                reset_num_timesteps=args.init_model is None)
-    wall = time.time() - start
+    def on_signal(signum: int, frame: Any) -> None:
+        saver.request_stop(signum)
+        for s, h in previous_handlers.items():  # a second signal acts at once
+            signal.signal(s, h)
+        print(f"\n{signal.Signals(signum).name}: stopping at the next step and saving (again to stop at once)",
+              file=sys.stderr, flush=True)
 
-    model.save(str(out / "model.zip"))
-    if normalize:
-        vn = model.get_vec_normalize_env()
-        assert vn is not None
-        vn.save(str(out / "vecnormalize.pkl"))
-    record = {
-        "command": command,
-        "mode": args.mode,
-        "timesteps": total,
-        "num_timesteps_model": int(model.num_timesteps),
-        "n_envs": n_envs,
-        "seed": args.seed,
-        "init_model": str(args.init_model) if args.init_model else None,
-        "hyperparams_file": str(hp_path.relative_to(HERE.parent) if hp_path.is_relative_to(HERE.parent)
-                                else hp_path),
-        "hyperparams": {k: (v if isinstance(v, (int, float, str, bool, type(None))) else repr(v))
-                        for k, v in hp.items()},
-        "wall_time_s": round(wall, 1),
-        "steps_per_s": round(model.num_timesteps / wall, 1) if args.init_model is None else None,
-        "torch_threads": args.torch_threads,
-        "cpu_count": os.cpu_count(),
-        "platform": platform.platform(),
-        "versions": {"quadcone_gym": quadcone_gym.__version__, "torch": torch.__version__,
-                     "stable_baselines3": __import__("stable_baselines3").__version__,
-                     "numpy": np.__version__},
-    }
-    # A fine-tuned model's record carries the whole chain of commands that produced it.
-    prior: dict[str, Any] = {}
-    if args.init_model is not None and (args.init_model.parent / "training.json").exists():
-        with open(args.init_model.parent / "training.json") as f:
-            prior = json.load(f)
-    record["commands"] = [*prior.get("commands", [prior["command"]] if "command" in prior else []), command]
-    record["total_timesteps"] = int(prior.get("total_timesteps", prior.get("timesteps", 0))) + total
-    record["total_wall_time_s"] = round(
-        float(prior.get("total_wall_time_s", prior.get("wall_time_s", 0.0))) + wall, 1)
-    with open(out / "training.json", "w") as f:
-        json.dump(record, f, indent=2)
-        f.write("\n")
-    print(f"trained {total} steps in {wall:.1f} s ({total / wall:.0f} steps/s); saved to {out}")
+    previous_handlers = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        return train_and_save(model, CallbackList(callbacks), saver, record, target, fresh=loaded is None,
+                              args=args)
+    finally:
+        for s, h in previous_handlers.items():
+            signal.signal(s, h)
+
+
+def train_and_save(model: Any, callback: CallbackList, saver: RunSaver, record: RunRecord, target: int, *,
+                   fresh: bool, args: argparse.Namespace) -> int:
+    """Trains up to ``target`` steps and saves the result; a stop signal saves the state to resume from."""
+    out = saver.out
+    started = time.time()
+    if model.num_timesteps < target:
+        try:
+            model.learn(total_timesteps=target - model.num_timesteps, callback=callback,
+                        progress_bar=not args.no_progress_bar, tb_log_name=f"ppo_{args.mode}",
+                        reset_num_timesteps=fresh)
+        except KeyboardInterrupt:  # a second Ctrl-C: stop now, keep the latest save
+            record.segment.update(status="stopped", wall_time_s=round(time.time() - saver.started, 1))
+            record.update(status="interrupted")
+            print(f"stopped without saving; python train/train.py --resume {shlex.quote(str(out))} continues "
+                  f"from the latest save ({record.data['latest_save']})", file=sys.stderr)
+            return 130
+        if not saver.stopped:
+            saver.checkpoint_if_due()
+    wall = time.time() - started
+    vn = model.get_vec_normalize_env()
+    if saver.stopped:
+        saver.restore_boundary()
+        path, _ = artifacts.save(model, out / "model.zip", vn)
+        name = signal.Signals(saver.signal or signal.SIGINT).name
+        record.segment.update(status="interrupted", signal=name)
+        saver.saved(path, int(model.num_timesteps), status="interrupted")
+        print(f"{name}: saved the state at {model.num_timesteps} of {target} steps to {out}; continue with "
+              f"python train/train.py --resume {shlex.quote(str(out))}", file=sys.stderr)
+        return 128 + int(saver.signal or signal.SIGINT)
+
+    path, _ = artifacts.save(model, out / "model.zip", vn)
+    trained = int(model.num_timesteps) - int(record.data["start_timesteps"])
+    record.segment.update(status="finished")
+    saver.saved(path, int(model.num_timesteps), status="finished",
+                steps_per_s=round(trained / record.data["wall_time_s"], 1)
+                if args.init_model is None and record.data["wall_time_s"] > 0 else None)
+    segment = int(model.num_timesteps) - int(record.segment["start_timesteps"])
+    print(f"trained {segment} steps in {wall:.1f} s ({segment / max(wall, 1e-9):.0f} steps/s), "
+          f"{model.num_timesteps} in all; saved to {out}")
     return 0
 
 

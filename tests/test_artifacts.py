@@ -1,0 +1,456 @@
+"""A policy and its normalisation statistics are one artifact: named by one rule, refused when incomplete
+or made for another env, written atomically; checkpoints evaluate exactly like the final model."""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.util
+import json
+import os
+import pickle
+import resource
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+# Imported, not importorskip'ed: a broken torch or stable-baselines3 install fails these tests.
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+from quadcone_gym import artifacts
+from quadcone_gym.sb3 import QuadConeSB3VecEnv
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: Hyperparameters small enough for a training run of a few thousand steps in a second or two.
+TINY_YAML = """\
+QuadCone-v0:
+  n_envs: 4
+  n_timesteps: 4096
+  policy: MlpPolicy
+  n_steps: 64
+  batch_size: 64
+  gamma: 0.99
+  learning_rate: 3.0e-4
+  n_epochs: 2
+  normalize: true
+  policy_kwargs: "dict(net_arch=dict(pi=[32, 32], vf=[32, 32]))"
+"""
+
+
+def load_module(name: str) -> ModuleType:
+    spec = importlib.util.spec_from_file_location(f"train_{name}_artifacts", ROOT / "train" / f"{name}.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up there
+    spec.loader.exec_module(module)
+    return module
+
+
+def tiny_hyperparams(directory: Path) -> Path:
+    path = directory / "tiny.yml"
+    path.write_text(TINY_YAML)
+    return path
+
+
+def train_command(hp: Path, out: Path, timesteps: int, *extra: str) -> list[str]:
+    return [sys.executable, str(ROOT / "train" / "train.py"), "--mode", "rotor_loss", "--hyperparams", str(hp),
+            "--timesteps", str(timesteps), "--out", str(out), "--run-dir", str(out), "--tensorboard-log", "",
+            "--no-progress-bar", *extra]
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A 1024-step rotor_loss run: checkpoints at 512 and 1024 steps (the end), a periodic evaluation."""
+    d = tmp_path_factory.mktemp("tiny_run")
+    out = d / "run"
+    subprocess.run(train_command(tiny_hyperparams(d), out, 1024, "--checkpoint-freq", "512", "--eval-freq", "512",
+                                 "--eval-episodes", "1"), cwd=d, check=True, timeout=300)
+    return out
+
+
+def evaluate_rows(tmp: Path, model: Path, *extra: str, episodes: int = 3) -> list[dict[str, Any]]:
+    evaluate = load_module("evaluate")
+    out = tmp / f"eval_{model.stem}_{len(extra)}"
+    assert evaluate.main(["--modes", "rotor_loss", "--controllers", "ppo", "--model", f"rotor_loss={model}",
+                          "--episodes", str(episodes), "--plot-episodes", "0", "--out", str(out), *extra]) == 0
+    rows: list[dict[str, Any]] = json.loads((out / "results.json").read_text())["rows"]
+    return rows
+
+
+def metrics(row: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in row.items() if k not in ("command", "model", "vecnormalize", "wall_time_s",
+                                                      "training_command")}
+
+
+def test_naming_rule() -> None:
+    rule = artifacts.stats_path
+    assert rule(Path("models/rotor_loss/model.zip")) == Path("models/rotor_loss/vecnormalize.pkl")
+    assert rule("out/best_model.zip") == Path("out/best_vecnormalize.pkl")
+    # The issue's checkpoint: stable-baselines3's CheckpointCallback names its statistics this way.
+    assert rule("runs/quickstart/model/checkpoints/ppo_rotor_loss_299968_steps.zip") == \
+        Path("runs/quickstart/model/checkpoints/ppo_rotor_loss_vecnormalize_299968_steps.pkl")
+    assert rule("a/policy.zip") == Path("a/policy_vecnormalize.pkl")
+    assert artifacts.checkpoint_path("c", "ppo_healthy", 512) == Path("c/ppo_healthy_512_steps.zip")
+    assert artifacts.checkpoint_steps("c/ppo_healthy_512_steps.zip") == 512
+    assert artifacts.checkpoint_steps("c/model.zip") is None
+    assert load_module("evaluate").vecnormalize_path(Path("x/model.zip")) == Path("x/vecnormalize.pkl")
+
+
+def test_committed_models_load_with_their_statistics() -> None:
+    for mode in ("healthy", "rotor_loss", "fault_injection"):
+        loaded = artifacts.load(ROOT / "models" / mode / "model.zip", QuadConeSB3VecEnv(1))
+        assert loaded.stats_path == ROOT / "models" / mode / "vecnormalize.pkl"
+        assert loaded.vecnormalize.training is False and loaded.vecnormalize.obs_rms.count > 1e6
+
+
+def test_checkpoint_and_final_model_with_the_same_weights_evaluate_identically(tiny_run: Path,
+                                                                               tmp_path: Path) -> None:
+    final = tiny_run / "model.zip"
+    checkpoint = tiny_run / "checkpoints" / "ppo_rotor_loss_1024_steps.zip"
+    # The last checkpoint is taken at the end of training: the final model's weights and statistics.
+    a, b = PPO.load(final, device="cpu"), PPO.load(checkpoint, device="cpu")
+    for (ka, va), (kb, vb) in zip(a.policy.state_dict().items(), b.policy.state_dict().items(), strict=True):
+        assert ka == kb and torch.equal(va, vb), ka
+    with open(tiny_run / "vecnormalize.pkl", "rb") as f, \
+            open(tiny_run / "checkpoints" / "ppo_rotor_loss_vecnormalize_1024_steps.pkl", "rb") as g:
+        sa, sb = pickle.load(f), pickle.load(g)
+    assert np.array_equal(sa.obs_rms.mean, sb.obs_rms.mean) and sa.obs_rms.count == sb.obs_rms.count
+
+    row_final, = evaluate_rows(tmp_path, final)
+    row_checkpoint, = evaluate_rows(tmp_path, checkpoint)
+    assert metrics(row_checkpoint) == metrics(row_final)
+    assert row_checkpoint["vecnormalize"].endswith("ppo_rotor_loss_vecnormalize_1024_steps.pkl")
+    assert row_final["vecnormalize"].endswith("vecnormalize.pkl")
+    # Without its statistics the same policy flies differently: what the issue's 0 % came from.
+    row_raw, = evaluate_rows(tmp_path, checkpoint, "--no-normalization")
+    assert row_raw["vecnormalize"] is None and "--no-normalization" in row_raw["command"]
+    assert row_raw["episodes"] != row_checkpoint["episodes"]
+
+
+def test_checkpoint_without_its_statistics_is_refused_naming_the_file(
+        tiny_run: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    lone = tmp_path / "ppo_rotor_loss_512_steps.zip"
+    shutil.copy(tiny_run / "checkpoints" / lone.name, lone)
+    expected = str(tmp_path / "ppo_rotor_loss_vecnormalize_512_steps.pkl")
+    with pytest.raises(artifacts.MissingStatisticsError) as info:
+        artifacts.load(lone, QuadConeSB3VecEnv(1))
+    assert expected in str(info.value)
+
+    evaluate = load_module("evaluate")
+    with pytest.raises(SystemExit) as exit_info:
+        evaluate.main(["--modes", "rotor_loss", "--controllers", "ppo", "--model", f"rotor_loss={lone}",
+                       "--episodes", "1", "--out", str(tmp_path / "e")])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert expected in err and "--no-normalization" in err
+
+    # Fine-tuning from it: an error naming the file, not fresh statistics.
+    train = load_module("train")
+    with pytest.raises(SystemExit) as exit_info:
+        train.main(["--mode", "rotor_loss", "--hyperparams", str(tiny_hyperparams(tmp_path)), "--init-model",
+                    str(lone), "--out", str(tmp_path / "ft"), "--timesteps", "256", "--tensorboard-log", ""])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert expected in err and "--fresh-statistics" in err
+
+
+def test_fine_tuning_from_a_checkpoint_continues_its_statistics(tiny_run: Path, tmp_path: Path) -> None:
+    checkpoint = tiny_run / "checkpoints" / "ppo_rotor_loss_512_steps.zip"
+    with open(artifacts.stats_path(checkpoint), "rb") as f:
+        before = pickle.load(f).obs_rms.count
+    out = tmp_path / "ft"
+    subprocess.run(train_command(tiny_hyperparams(tmp_path), out, 256, "--init-model", str(checkpoint),
+                                 "--eval-freq", "0", "--checkpoint-freq", "0"),
+                   cwd=tmp_path, check=True, timeout=300)
+    with open(out / "vecnormalize.pkl", "rb") as f:
+        after = pickle.load(f).obs_rms.count
+    assert after == pytest.approx(before + 256 + 4)  # 256 steps and one reset of the 4 envs, added to them
+    record = json.loads((out / "training.json").read_text())
+    assert record["num_timesteps_model"] == 512 + 256 and record["status"] == "finished"
+
+
+class WideObservations(gym.ObservationWrapper):  # type: ignore[type-arg]
+    """QuadCone-v0 with one more observation entry, or fewer actions: an env of another version."""
+
+    def __init__(self, obs_dim: int = 36, act_dim: int = 8) -> None:
+        super().__init__(gym.make("QuadCone-v0", mode="rotor_loss"))
+        if obs_dim != 35:
+            self.observation_space = gym.spaces.Box(-np.inf, np.inf, (obs_dim,), np.float32)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (act_dim,), np.float32)
+        self.obs_dim = obs_dim
+
+    def observation(self, observation: Any) -> Any:
+        return np.resize(observation, self.obs_dim).astype(np.float32)
+
+
+@pytest.mark.parametrize(("obs_dim", "act_dim", "named"), [(36, 8, ("(36,)", "(35,)")), (35, 4, ("(4,)", "(8,)"))])
+def test_policy_for_another_env_is_refused_with_both_shapes(obs_dim: int, act_dim: int, named: tuple[str, str],
+                                                            tmp_path: Path,
+                                                            capsys: pytest.CaptureFixture[str]) -> None:
+    venv = VecNormalize(DummyVecEnv([lambda: WideObservations(obs_dim, act_dim)]))
+    model = PPO("MlpPolicy", venv, n_steps=16, batch_size=16, device="cpu")
+    path, stats = artifacts.save(model, tmp_path / "model.zip", venv)
+    assert stats == tmp_path / "vecnormalize.pkl" and stats.is_file()
+    with pytest.raises(artifacts.SpaceMismatchError) as info:
+        artifacts.load(path, QuadConeSB3VecEnv(1))
+    what = "observation" if obs_dim != 35 else "action"
+    assert all(n in str(info.value) for n in named) and what in str(info.value), info.value
+
+    evaluate = load_module("evaluate")
+    with pytest.raises(SystemExit) as exit_info:
+        evaluate.main(["--modes", "rotor_loss", "--controllers", "ppo", "--model", f"rotor_loss={path}",
+                       "--episodes", "1", "--out", str(tmp_path / "e")])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert all(n in err for n in named), err
+
+    train = load_module("train")
+    with pytest.raises(SystemExit) as exit_info:
+        train.main(["--mode", "rotor_loss", "--hyperparams", str(tiny_hyperparams(tmp_path)), "--init-model",
+                    str(path), "--out", str(tmp_path / "ft"), "--timesteps", "256", "--tensorboard-log", ""])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert all(n in err for n in named), err
+
+
+def test_a_v0_model_on_a_v1_env_is_refused_with_both_shapes() -> None:
+    v1 = QuadConeSB3VecEnv(1, preset="v1")
+    v0 = QuadConeSB3VecEnv(1)
+    assert v1.observation_space.shape != v0.observation_space.shape
+    with pytest.raises(artifacts.SpaceMismatchError) as info:
+        artifacts.load(ROOT / "models" / "rotor_loss" / "model.zip", v1)
+    message = str(info.value)
+    assert f"shape {v0.observation_space.shape}" in message and f"shape {v1.observation_space.shape}" in message
+
+
+def test_statistics_saved_with_another_policy_are_refused(tiny_run: Path, tmp_path: Path) -> None:
+    # A kill between the two renames of a save, or a hand copy, can put foreign statistics beside a policy.
+    shutil.copy(tiny_run / "checkpoints" / "ppo_rotor_loss_512_steps.zip", tmp_path / "model.zip")
+    shutil.copy(tiny_run / "vecnormalize.pkl", tmp_path / "vecnormalize.pkl")
+    with pytest.raises(artifacts.StatisticsMismatchError, match=r"vecnormalize\.pkl is not the statistics file"):
+        artifacts.load(tmp_path / "model.zip", QuadConeSB3VecEnv(1))
+
+
+def test_statistics_of_another_env_are_refused(tmp_path: Path) -> None:
+    # A policy file without a fingerprint (a committed model), beside statistics of a 36-entry observation.
+    shutil.copy(ROOT / "models" / "rotor_loss" / "model.zip", tmp_path / "model.zip")
+    venv = VecNormalize(DummyVecEnv([lambda: WideObservations(36)]))
+    (tmp_path / "vecnormalize.pkl").write_bytes(pickle.dumps(venv))
+    with pytest.raises(artifacts.SpaceMismatchError, match=r"vecnormalize\.pkl.*\(36,\).*\(35,\)"):
+        artifacts.load(tmp_path / "model.zip", QuadConeSB3VecEnv(1))
+
+
+# --- atomic writes ---------------------------------------------------------------------------------------
+
+
+@contextlib.contextmanager
+def file_size_limit(limit: int) -> Iterator[None]:
+    """Writes that would make any file larger than ``limit`` bytes fail (EFBIG), as on a full disk."""
+    soft, hard = resource.getrlimit(resource.RLIMIT_FSIZE)
+    previous = signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # an error to raise, not a signal to die of
+    resource.setrlimit(resource.RLIMIT_FSIZE, (limit, hard))
+    try:
+        yield
+    finally:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (soft, hard))
+        signal.signal(signal.SIGXFSZ, previous)
+
+
+def leftovers(directory: Path) -> list[str]:
+    return sorted(p.name for p in directory.iterdir() if p.name.endswith(".tmp"))
+
+
+def test_failed_writes_leave_the_old_files_intact(tiny_run: Path, tmp_path: Path,
+                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+    train = load_module("train")
+    for name in ("model.zip", "vecnormalize.pkl"):
+        shutil.copy(tiny_run / name, tmp_path / name)
+    record = train.RunRecord(tmp_path / "training.json", {"segments": [], "status": "running"})
+    record.update()
+    old = {name: (tmp_path / name).read_bytes() for name in ("model.zip", "vecnormalize.pkl", "training.json")}
+    loaded = artifacts.load(tmp_path / "model.zip", QuadConeSB3VecEnv(4), training=True)
+    loaded.vecnormalize.obs_rms.count += 1.0  # something new to save
+    assert len(old["model.zip"]) > 20_000
+
+    # A write that fails part way, for real: the file-size limit stops each write at 8 kB.
+    with file_size_limit(8192):
+        with pytest.raises(OSError, match="File too large"):
+            artifacts.save(loaded.model, tmp_path / "model.zip", loaded.vecnormalize)
+        with pytest.raises(OSError, match="File too large"):
+            record.update(status="finished", notes=["x" * 100] * 100)
+        with pytest.raises(OSError, match="File too large"):
+            artifacts.atomic_write_text(tmp_path / "results.md", "new\n" * 5000)
+
+    for name, content in old.items():
+        assert (tmp_path / name).read_bytes() == content, name
+    assert not (tmp_path / "results.md").exists()
+    assert leftovers(tmp_path) == []
+    artifacts.load(tmp_path / "model.zip", QuadConeSB3VecEnv(1))  # still the good pair
+
+    # A failure after the statistics were written but before the policy's rename keeps the old pair too.
+    calls: list[str] = []
+    real_replace = os.replace
+
+    def replace_then_fail(src: Any, dst: Any) -> None:
+        calls.append(str(dst))
+        if str(dst).endswith("model.zip"):
+            raise OSError(5, "Input/output error")
+        real_replace(src, dst)
+
+    monkeypatch.setattr(artifacts.os, "replace", replace_then_fail)
+    with pytest.raises(OSError, match="Input/output"):
+        artifacts.save(loaded.model, tmp_path / "model.zip", loaded.vecnormalize)
+    monkeypatch.undo()
+    assert calls[0].endswith("vecnormalize.pkl")  # renamed first, then put back
+    for name in ("model.zip", "vecnormalize.pkl"):
+        assert (tmp_path / name).read_bytes() == old[name], name
+    assert leftovers(tmp_path) == []
+
+
+KILLED_WRITER = """
+import os, sys, time
+from quadcone_gym import artifacts
+def slow_fsync(fd):
+    print("writing", flush=True)
+    time.sleep(60)
+os.fsync = slow_fsync
+artifacts.atomic_write_bytes(sys.argv[1], b"new" * 100000)
+"""
+
+
+def test_a_kill_during_a_write_leaves_the_previous_file(tmp_path: Path) -> None:
+    target = tmp_path / "training.json"
+    target.write_text('{"status": "finished"}\n')
+    proc = subprocess.Popen([sys.executable, "-c", KILLED_WRITER, str(target)], stdout=subprocess.PIPE,
+                            cwd=tmp_path, text=True)
+    assert proc.stdout is not None
+    assert proc.stdout.readline() == "writing\n"  # killed with the new content written, not yet renamed
+    proc.kill()
+    proc.wait(timeout=30)
+    assert target.read_text() == '{"status": "finished"}\n'
+    assert len(leftovers(tmp_path)) == 1  # the abandoned temporary file
+
+
+# --- interruption and resume -----------------------------------------------------------------------------
+
+
+def wait_for(predicate: Any, proc: subprocess.Popen[bytes], timeout: float = 120.0) -> None:
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        assert proc.poll() is None, f"training ended (rc {proc.returncode}) before the first checkpoint"
+        assert time.monotonic() < deadline, "no checkpoint in time"
+        time.sleep(0.01)
+
+
+def latest_save(out: Path) -> Any:
+    path = out / "training.json"  # written atomically: complete whenever it exists
+    return json.loads(path.read_text()).get("latest_save") if path.is_file() else None
+
+
+def stats_count(path: Path) -> float:
+    with open(path, "rb") as f:
+        return float(pickle.load(f).obs_rms.count)
+
+
+BUDGET = 12288
+N_ENVS = 4
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL], ids=lambda s: s.name)
+def test_interrupted_training_resumes_to_its_budget(sig: signal.Signals, tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    proc = subprocess.Popen(train_command(tiny_hyperparams(tmp_path), out, BUDGET, "--checkpoint-freq", "1024",
+                                          "--eval-freq", "1024", "--eval-episodes", "1"),
+                            cwd=tmp_path, stderr=subprocess.PIPE)
+    wait_for(lambda: latest_save(out) is not None, proc)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=120)
+    record = json.loads((out / "training.json").read_text())
+    saved = record["num_timesteps_model"]
+    assert 1024 <= saved < BUDGET and saved % (64 * N_ENVS) == 0  # the state after an update
+    best = record.get("best_model")
+    if sig == signal.SIGKILL:
+        assert proc.returncode == -sig
+        assert record["status"] == "running"
+        stats = artifacts.stats_path(out / record["latest_save"]["model"])
+        assert stats.parent.name == "checkpoints"
+    else:
+        assert proc.returncode == 128 + sig, err.decode()
+        assert record["status"] == "interrupted" and record["segments"][0]["signal"] == sig.name
+        assert record["latest_save"] == {"model": "model.zip", "num_timesteps": saved}
+        assert b"--resume" in err
+        stats = out / "vecnormalize.pkl"
+        assert PPO.load(out / "model.zip", device="cpu").num_timesteps == saved
+    count = stats_count(stats)
+    assert count == pytest.approx(1e-4 + saved + N_ENVS)  # every step's observations and the first reset's
+    if sig == signal.SIGTERM:
+        return  # resumes as SIGINT does
+
+    subprocess.run([sys.executable, str(ROOT / "train" / "train.py"), "--resume", str(out), "--no-progress-bar"],
+                   cwd=ROOT, check=True, timeout=300)
+    record = json.loads((out / "training.json").read_text())
+    assert record["status"] == "finished" and record["num_timesteps_model"] == BUDGET
+    assert [s["status"] for s in record["segments"]] == ["killed" if sig == signal.SIGKILL else "interrupted",
+                                                         "finished"]
+    assert record["segments"][1]["start_timesteps"] == saved
+    assert len(record["commands"]) == 2 and "--resume" in record["commands"][1]
+    model = PPO.load(out / "model.zip", device="cpu")
+    assert model.num_timesteps == BUDGET and model._total_timesteps == BUDGET  # the original schedule's end
+    assert model._current_progress_remaining == 0.0
+    # The statistics continued from the save's: its samples, then the resumed steps and their first reset.
+    assert stats_count(out / "vecnormalize.pkl") == pytest.approx(count + (BUDGET - saved) + N_ENVS)
+    assert (out / "checkpoints" / f"ppo_rotor_loss_{BUDGET}_steps.zip").is_file()
+    # The periodic evaluation's log and best return carry on (a worse model never replaces the best).
+    with np.load(out / "eval" / "evaluations.npz") as log:
+        assert log["timesteps"][0] == 1024 and log["timesteps"][-1] > saved
+    if best is not None:
+        assert record["best_model"]["mean_reward"] >= best["mean_reward"]
+
+    row, = evaluate_rows(tmp_path, out / "model.zip", episodes=2)
+    assert row["vecnormalize"].endswith("vecnormalize.pkl") and len(row["episodes"]) == 2
+    assert row["training_command"] == record["commands"]
+
+
+def test_resume_refuses_a_finished_run_and_other_settings(tiny_run: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    train = load_module("train")
+    with pytest.raises(SystemExit):
+        train.main(["--resume", str(tiny_run)])
+    assert "has finished (1024 steps)" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        train.main(["--resume", str(tiny_run), "--timesteps", "5"])
+    assert "--timesteps cannot be given beside it" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        train.main(["--resume", str(tiny_run / "checkpoints")])
+    assert f"no {tiny_run / 'checkpoints' / 'training.json'}" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        train.main(["--fresh-statistics", "--out", str(tiny_run / "x")])
+    assert "--fresh-statistics only applies to --init-model" in capsys.readouterr().err
+
+
+def test_ctrl_c_during_the_quickstart_saves_the_run(tmp_path: Path) -> None:
+    # Ctrl-C in a terminal signals the whole foreground process group: the quickstart and its train.py.
+    # The quickstart waits for train.py to save instead of killing it.
+    proc = subprocess.Popen([sys.executable, str(ROOT / "train" / "quickstart.py"), "--timesteps", "40960",
+                             "--episodes", "1", "--out", str(tmp_path / "qs")], cwd=tmp_path, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    out = tmp_path / "qs" / "model"
+    wait_for(lambda: latest_save(out) is not None, proc)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err.decode()
+    record = json.loads((out / "training.json").read_text())
+    assert record["status"] == "interrupted" and record["latest_save"]["model"] == "model.zip"
+    assert f"--resume {out}" in err.decode()
+    artifacts.load(out / "model.zip", QuadConeSB3VecEnv(1))
