@@ -900,3 +900,120 @@ fn modes_parse_by_their_names() {
     let err = Mode::parse("hover").unwrap_err().to_string();
     assert!(err.starts_with("mode") && err.contains("\"hover\""), "{err}");
 }
+
+#[test]
+fn the_position_bound_and_the_distance_follow_the_target_and_terminate_distance() {
+    // Away from the defaults (target (0, 0, 1), 2 m), where 2·d and 2 + d, or p − t and p + t at
+    // t = 0, would coincide.
+    let cfg = EnvConfig {
+        target: [0.3, -0.2, 1.5],
+        terminate_distance: 0.5,
+        ..EnvConfig::default()
+    }
+    .validated()
+    .unwrap();
+    assert_eq!(cfg.position_bound(), 1.0);
+    let (lo, hi) = cfg.observation_bounds();
+    assert_eq!((lo[0], hi[2]), (-1.0, 1.0));
+    let mut y = rest_state();
+    y[POS..POS + 3].copy_from_slice(&[0.6, 0.2, 1.0]);
+    let d = quadcone_gym::env::distance(&cfg, &y);
+    assert!((d - (0.09f64 + 0.16 + 0.25).sqrt()).abs() < 1e-15, "{d}");
+    let o = observe(&cfg, &exact(&y, &[0.0; 8]), [false; 4]);
+    assert!((o[0] - 0.3).abs() < 1e-6 && (o[1] - 0.4).abs() < 1e-6 && (o[2] + 0.5).abs() < 1e-6);
+    let mut c = EnvCore::new(cfg, 1, 1).unwrap();
+    c.reset(0, false);
+    assert_eq!(&c.slots()[0].state[POS..POS + 3], &[0.3, -0.2, 1.5]);
+}
+
+#[test]
+fn the_fault_stops_lagged_rotor_motors_at_once() {
+    // Prop. 6: a failed rotor motor is stuck at ϖ = 0 from the fault, even when the motors lag; the
+    // cone motors keep their own (lagged) rates.
+    let cfg = EnvConfig {
+        mode: Mode::FaultInjection,
+        fault_window: (0.05, 0.05),
+        params: Params {
+            cone_motor_tau: 0.02,
+            rotor_motor_tau: 0.02,
+            ..Params::default()
+        },
+        ..EnvConfig::default()
+    };
+    let mut c = EnvCore::new(cfg, 1, 1).unwrap();
+    c.reset(0, true);
+    for step in 0..8u32 {
+        let cone_before = c.slots()[0].state[CONE_RATE..CONE_RATE + 4].to_vec();
+        c.step(&[0.2, 0.2, 0.2, 0.2, 0.0, 0.0, 0.0, 0.0], Autoreset::Disabled)
+            .unwrap();
+        let s = &c.slots()[0];
+        let rotors = &s.state[ROTOR_RATE..ROTOR_RATE + 4];
+        if step >= 5 {
+            assert!(rotors.iter().all(|w| *w == 0.0), "step {step}: {rotors:?}");
+            assert!(s.state[CONE_RATE..CONE_RATE + 4]
+                .iter()
+                .zip(&cone_before)
+                .all(|(a, b)| a != b || *b == 0.0));
+        } else {
+            assert!(rotors.iter().all(|w| *w > 300.0), "step {step}: {rotors:?}");
+        }
+    }
+}
+
+/// FNV-1a over the bits of a stream of f64.
+fn fnv(values: impl Iterator<Item = f64>) -> u64 {
+    let mut h: u64 = 0xcbf29ce484222325;
+    for v in values {
+        for b in v.to_bits().to_le_bytes() {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x100000001b3);
+        }
+    }
+    h
+}
+
+#[test]
+fn v0_episodes_are_frozen() {
+    // QuadCone-v0's trajectories stay bitwise as released: the start draws, fault instants, action
+    // mapping and integration of 3 modes x 2 seeds x 300 steps, as digests of the code before the
+    // scenario model (computed there with its own API, and equal here; tests/test_v0_frozen.py checks
+    // more of the same through Python).
+    let expected: [[u64; 2]; 3] = [
+        [0x9d254d03ad0cc17a, 0xfec47f3a710a382d],
+        [0x9e69d1272ba24092, 0x8bdbb1bc2097a475],
+        [0x554c0fab5917453c, 0x8a1f064a3f2008a8],
+    ];
+    let mut got = [[0u64; 2]; 3];
+    for (m, mode) in [Mode::Healthy, Mode::RotorLoss, Mode::FaultInjection]
+        .into_iter()
+        .enumerate()
+    {
+        for (j, seed) in [3u64, 2024].into_iter().enumerate() {
+            let mut c = EnvCore::new(
+                EnvConfig {
+                    mode,
+                    fault_window: (0.5, 1.5),
+                    max_steps: 1000,
+                    ..EnvConfig::default()
+                },
+                1,
+                1,
+            )
+            .unwrap();
+            c.seed(0, seed);
+            c.reset(0, true);
+            let mut rng = StdRng::seed_from_u64(seed);
+            let mut trace = Vec::new();
+            for _ in 0..300 {
+                let a: [f32; 8] = std::array::from_fn(|_| rng.random_range(-0.2..0.2));
+                c.step(&a, Autoreset::NextStep).unwrap();
+                let s = &c.slots()[0];
+                trace.extend(s.state);
+                trace.extend(s.out.obs[..OBS_LEN].iter().map(|v| *v as f64));
+                trace.push(s.out.reward);
+            }
+            got[m][j] = fnv(trace.into_iter());
+        }
+    }
+    assert_eq!(got, expected, "{got:#x?}");
+}
