@@ -201,8 +201,10 @@ fn strike(cfg: &EnvConfig, slot: &mut Slot) {
 }
 
 /// Integrates one control step: the commands through the delay line and the faults, under the
-/// episode's external force and moment; returns the rates applied at the end of the step.
-fn integrate(cfg: &EnvConfig, slot: &mut Slot, command: &Inputs) -> Inputs {
+/// episode's external force and moment; returns the rates applied at the end of the step. The shared
+/// nominal model serves unless the episode draws its own parameters (it stays hot in cache).
+fn integrate(cfg: &EnvConfig, nominal: &Model, slot: &mut Slot, command: &Inputs) -> Inputs {
+    let model = if cfg.randomizes_model() { &slot.model } else { nominal };
     let ext = if cfg.disturbances.is_active() {
         slot.weather.at((slot.steps as f64 + 0.5) * cfg.control_dt())
     } else {
@@ -211,7 +213,7 @@ fn integrate(cfg: &EnvConfig, slot: &mut Slot, command: &Inputs) -> Inputs {
     let d = cfg.actuators.delay_steps;
     if d == 0 {
         let u = faults::apply(&cfg.faults, &slot.faults, command, cfg.allow_reverse_cone);
-        slot.model.step_external(&mut slot.state, &u, cfg.substeps, &ext);
+        model.step_external(&mut slot.state, &u, cfg.substeps, &ext);
         return u;
     }
     slot.delay.push(*command);
@@ -219,7 +221,7 @@ fn integrate(cfg: &EnvConfig, slot: &mut Slot, command: &Inputs) -> Inputs {
     for (age, n) in delay_segments(d, cfg.substeps) {
         if n > 0 {
             last = faults::apply(&cfg.faults, &slot.faults, slot.delay.back(age), cfg.allow_reverse_cone);
-            slot.model.step_external(&mut slot.state, &last, n, &ext);
+            model.step_external(&mut slot.state, &last, n, &ext);
         }
     }
     last
@@ -241,7 +243,7 @@ fn step_slot(cfg: &EnvConfig, model: &Model, slot: &mut Slot, action: &[f32; ACT
     }
     let command = map_action(cfg, &a, failed);
     let before = slot.state;
-    let u = integrate(cfg, slot, &command);
+    let u = integrate(cfg, model, slot, &command);
     slot.steps += 1;
     slot.out.applied = u;
     if diverged(&slot.state) {
