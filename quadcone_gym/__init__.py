@@ -28,7 +28,7 @@ from ._core import (
     trade_off_cost,
     trade_off_minimizer,
 )
-from .envs import MODES, QuadConeEnv, QuadConeVectorEnv
+from .envs import MODES, QuadConeEnv, QuadConeVectorEnv, observation_index
 from .sim import STATE_FIELDS, QuadConeBatchSim, QuadConeSim
 
 __version__ = _core.__version__
@@ -49,6 +49,7 @@ __all__ = [
     "hover_inputs",
     "hover_rotor_rates",
     "is_admissible",
+    "observation_index",
     "trade_off_cost",
     "trade_off_minimizer",
 ]
@@ -58,13 +59,13 @@ if "QuadCone-v0" not in registry:
         id="QuadCone-v0",
         entry_point="quadcone_gym.envs.quadcone:QuadConeEnv",
         vector_entry_point="quadcone_gym.envs.vector:QuadConeVectorEnv",
-        max_episode_steps=1000,
+        max_episode_steps=_core.EPISODE_STEPS,
     )
 if "QuadCone-v1" not in registry:
     register(
         id="QuadCone-v1",
         entry_point="quadcone_gym.envs.quadcone:QuadConeEnv",
         vector_entry_point="quadcone_gym.envs.vector:QuadConeVectorEnv",
-        max_episode_steps=1000,
+        max_episode_steps=_core.EPISODE_STEPS,
         kwargs={"preset": "v1"},
     )

@@ -12,6 +12,8 @@ ACT_LEN: int
 REWARD_TERMS: list[str]
 PARAMETER_NAMES: list[str]
 MODES: list[str]
+EPISODE_STEPS: int
+HOVER_CONE_ANGLES: list[float]
 ENV_KEYWORDS: list[tuple[str, str, str]]
 FAULT_PATTERNS: list[str]
 SENSOR_GROUPS: list[str]

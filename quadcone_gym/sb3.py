@@ -30,7 +30,7 @@ class QuadConeSB3VecEnv(CoreOwner, VecEnv):
     ``step_async`` without ``step_wait``) raises RuntimeError saying so.
     """
 
-    def __init__(self, num_envs: int = 1, *, num_threads: int = 1, max_episode_steps: int = 1000,
+    def __init__(self, num_envs: int = 1, *, num_threads: int = 1, max_episode_steps: int = _core.EPISODE_STEPS,
                  **kwargs: Any) -> None:
         num_envs = check_count("num_envs", num_envs)
         num_threads = check_count("num_threads", num_threads)

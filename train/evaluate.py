@@ -51,15 +51,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 import quadcone_gym  # noqa: F401  (registers QuadCone-v0)
-from quadcone_gym import artifacts
+from quadcone_gym import _core, artifacts, observation_index
 
-MODES = ("healthy", "rotor_loss", "fault_injection")
+MODES = tuple(_core.MODES)
 CONTROLLERS = ("ppo", "open_loop", "zero")
 ENV_ID = "QuadCone-v0"
 FIRST_SEED = 1000
 N_EPISODES = 100
 SUCCESS_DISTANCE = 0.5
-COS_TILT_INDEX = 14
+COS_TILT_INDEX = observation_index("rotation") + 8
 #: Project targets on seeds 1000-1099 for the PPO rows: minimum success rate, maximum mean pos_rms [m].
 TARGETS: dict[str, tuple[float, float | None]] = {
     "healthy": (0.99, 0.05),

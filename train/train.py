@@ -60,13 +60,13 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalC
 from stable_baselines3.common.vec_env import VecEnv, VecMonitor, VecNormalize
 
 import quadcone_gym
-from quadcone_gym import artifacts
+from quadcone_gym import _core, artifacts
 from quadcone_gym.sb3 import QuadConeSB3VecEnv
 
 HERE = Path(__file__).resolve().parent
-MODES = ("healthy", "rotor_loss", "fault_injection")
+MODES = tuple(_core.MODES)
 ENV_ID = "QuadCone-v0"
-MAX_EPISODE_STEPS = 1000
+MAX_EPISODE_STEPS = _core.EPISODE_STEPS
 #: Reset seeds reserved for the reported evaluation (docs/EVALUATION protocol); never used here.
 RESERVED_SEEDS = range(1000, 1100)
 #: Keys of the YAML file that are not PPO constructor arguments.

@@ -13,10 +13,19 @@ from numpy.typing import NDArray
 from .. import _core
 from .._validate import as_real_array, check_choice
 
-__all__ = ["MODES", "QuadConeEnv", "make_core", "RESET_OPTIONS", "concurrent_use"]
+__all__ = ["MODES", "QuadConeEnv", "make_core", "observation_index", "RESET_OPTIONS", "concurrent_use"]
 
 MODES = tuple(_core.MODES)
 RESET_OPTIONS = ("perturb",)
+
+
+def observation_index(name: str, preset: str = "v0") -> int:
+    """First index of the observation block `name` (e.g. ``"rotation"``) in a preset's layout, from the Rust
+    core's layout table."""
+    for block, start, *_ in _core.EnvCoreHandle(1, 1, 0, preset=preset).observation_layout():
+        if block == name:
+            return int(start)
+    raise KeyError(f"no observation block {name!r} in the {preset} layout")
 
 
 def make_core(num_envs: int, num_threads: int, max_steps: int, **kwargs: Any) -> Any:

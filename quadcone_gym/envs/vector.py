@@ -72,7 +72,7 @@ class QuadConeVectorEnv(CoreOwner, VectorEnv[NDArray[np.float32], NDArray[np.flo
 
     def __init__(self, num_envs: int = 1, *, num_threads: int = 1,
                  autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
-                 max_episode_steps: int = 1000, render_mode: str | None = None, **kwargs: Any) -> None:
+                 max_episode_steps: int = _core.EPISODE_STEPS, render_mode: str | None = None, **kwargs: Any) -> None:
         num_envs = check_count("num_envs", num_envs)
         num_threads = check_count("num_threads", num_threads)
         max_episode_steps = check_count("max_episode_steps", max_episode_steps)

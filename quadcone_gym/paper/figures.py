@@ -15,6 +15,7 @@ from typing import Any, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import _core
 from .._core import (
     centripetal_force,
     cone_range,
@@ -38,7 +39,7 @@ DEFAULT_FAULT_PHIS: tuple[float, ...] = tuple(k * math.pi / 40 for k in range(10
 #: μ of the weighted-sum sweep of Fig. 14, as fractions of μ_0 (above μ_0 the minimiser is φ = 0).
 DEFAULT_MU_FRACTIONS: tuple[float, ...] = (0.0,) + tuple(0.10 + 0.05 * k for k in range(18))
 
-CONE_HOVER_ANGLES = (0.0, math.pi, 0.0, math.pi)  # θ of the symmetric hover (Section IV)
+CONE_HOVER_ANGLES = tuple(_core.HOVER_CONE_ANGLES)  # θ of the symmetric hover (Section IV)
 
 
 # --------------------------------------------------------------------------------------------------

@@ -11,6 +11,10 @@ use super::observe::ObservationLayout;
 use super::randomize::Randomization;
 use super::sensors::{Sensors, SENSOR_GROUPS};
 
+/// Episode length of the registered envs, in control steps (10 s at 100 Hz); the core itself truncates at
+/// `max_steps`, which the Python envs set from it.
+pub const EPISODE_STEPS: u32 = 1000;
+
 /// Rotor-motor schedule of the task: when the faults of [`Faults`] strike.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Mode {

@@ -12,7 +12,8 @@ mod sim;
 
 use pyo3::prelude::*;
 
-use crate::env::config::KEYWORD_DOCS;
+use crate::analysis::HOVER_CONE_ANGLES;
+use crate::env::config::{EPISODE_STEPS, KEYWORD_DOCS};
 use crate::env::faults::PATTERN_NAMES;
 use crate::env::sensors::{SENSOR_GROUPS, SENSOR_UNITS};
 use crate::env::{Mode, ACT_LEN, OBS_LEN_V0, REWARD_TERMS};
@@ -38,6 +39,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("OBS_LEN", OBS_LEN_V0)?;
     m.add("ACT_LEN", ACT_LEN)?;
     m.add("MODES", Mode::NAMES.to_vec())?;
+    m.add("EPISODE_STEPS", EPISODE_STEPS)?;
+    m.add("HOVER_CONE_ANGLES", HOVER_CONE_ANGLES.to_vec())?;
     m.add("REWARD_TERMS", REWARD_TERMS.to_vec())?;
     m.add("PARAMETER_NAMES", SCALAR_FIELDS.to_vec())?;
     m.add("ENV_KEYWORDS", KEYWORD_DOCS.to_vec())?;
