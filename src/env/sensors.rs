@@ -79,14 +79,19 @@ impl Sensors {
     /// What the sensors report of the true state `y` and the motor rates `motor` (the commands in
     /// v0's layout, the motors' actual rates in v1's): the episode's `bias` plus fresh noise.
     pub fn sense(&self, y: &State, motor: &Inputs, bias: &[f64; N_SENSED], rng: &mut ChaCha12Rng) -> Sensed {
+        let q = attitude(y);
+        if !self.is_active() {
+            return Sensed {
+                state: *y,
+                rotation: q.to_rotation_matrix(),
+                motor: *motor,
+            };
+        }
         let mut out = Sensed {
             state: *y,
-            rotation: attitude(y).to_rotation_matrix(),
+            rotation: Rotation3::identity(),
             motor: *motor,
         };
-        if !self.is_active() {
-            return out;
-        }
         let mut e = *bias;
         for g in 0..6 {
             if self.noise[g] > 0.0 {
@@ -101,9 +106,11 @@ impl Sensors {
             out.state[RATES + k] += e[9 + k];
         }
         let tilt = Vector3::new(e[6], e[7], e[8]);
-        if tilt != Vector3::zeros() {
-            out.rotation = (attitude(y) * UnitQuaternion::from_scaled_axis(tilt)).to_rotation_matrix();
-        }
+        out.rotation = if tilt != Vector3::zeros() {
+            (q * UnitQuaternion::from_scaled_axis(tilt)).to_rotation_matrix()
+        } else {
+            q.to_rotation_matrix()
+        };
         for k in 0..4 {
             out.state[CONE_ANGLE + k] += e[12 + k];
         }
