@@ -109,9 +109,10 @@ gym.register("BenchFreshNull-v0", entry_point=FreshNullEnv, max_episode_steps=10
 warnings.filterwarnings("ignore", message=".*share an object.*")
 
 
-def rust_only_block(num_envs: int, steps: int, threads: int = 1) -> tuple[Callable[[], None], int]:
-    """``steps`` batched control steps of the env core, stepped inside Rust (one call)."""
-    venv = QuadConeVectorEnv(num_envs, num_threads=threads)
+def rust_only_block(num_envs: int, steps: int, threads: int = 1, **kwargs: Any) -> tuple[Callable[[], None], int]:
+    """``steps`` batched control steps of the env core (configured by ``kwargs``), stepped inside Rust (one
+    call)."""
+    venv = QuadConeVectorEnv(num_envs, num_threads=threads, **kwargs)
     venv.reset(seed=0, options={"perturb": False})
     actions = np.stack([venv.open_loop_actions()[0]] * num_envs)
     return (lambda: venv._core.advance(actions, steps, "next_step")), steps
@@ -293,6 +294,23 @@ def main(argv: list[str] | None = None) -> None:
             rows.append((f"vector env, N = {n}", "SyncVectorEnv / vector env on 2 threads (speed-up)",
                          t["sync"] / vec2, f"{t['sync'] / n * 1e6:.3f} / {vec2 / n * 1e6:.3f} µs"))
         res["vector"][str(n)] = entry
+    # The scenario model's cost: QuadCone-v1 with every part on (random faults at the start or mid-flight,
+    # motor lag drawn in 10-50 ms, a 5 ms delay, sensor noise and bias, randomised parameters, wind and
+    # gusts) against QuadCone-v0 flying the same faults with the same motor-lag range (the other parts off),
+    # and that against v0's healthy hover with a 30 ms lag, where no cone motor turns. No episode ends
+    # (terminate_distance 100 m). A small difference between two long steps: longer blocks, more pairs.
+    same = dict(mode="fault_injection", failed_rotors="random", fault_at_start_probability=0.5,
+                motor_tau_range=(0.01, 0.05), terminate_distance=100.0)
+    t = paired({"v0_healthy_lag": rust_only_block(1024, 40, motor_tau=0.03, terminate_distance=100.0),
+                "v0_lag": rust_only_block(1024, 40, **same),
+                "v1_all": rust_only_block(1024, 40, preset="v1", action_delay=5, wind_max=0.1,
+                                          gust_moment_max=0.01, terminate_distance=100.0)}, 4 * repeats + 1)
+    v0h, v0l, v1a = (t[k] / 1024 * 1e6 for k in ("v0_healthy_lag", "v0_lag", "v1_all"))
+    res["scenario_1024"] = {"v0_healthy_lag_us_per_env": v0h, "v0_lag_us_per_env": v0l, "v1_us_per_env": v1a}
+    rows.append(("v1 scenario, N = 1024", "v1 step, everything on / v0 step, same faults and motor lag", v1a / v0l,
+                 f"{v1a:.3f} / {v0l:.3f} µs"))
+    rows.append(("v1 scenario, N = 1024", "v0 step, same faults and lag / v0 healthy hover, 30 ms lag", v0l / v0h,
+                 f"{v0l:.3f} / {v0h:.3f} µs"))
     # The thread pair is the most sensitive to other load on the machine: twice the blocks.
     t = paired({"one": rust_only_block(4096, 10, threads=1), "two": rust_only_block(4096, 10, threads=2)},
                2 * repeats + 1)
@@ -339,6 +357,8 @@ def targets(res: dict[str, Any]) -> list[dict[str, Any]]:
         ("single env step / CartPole-v1", "<= 0.5", single["quadcone_us"] / single["cartpole_us"], 0.5, "le"),
         ("Python overhead factor", "<= 1.3", single["quadcone_us"] / single["rust_only_us"], 1.3, "le"),
         ("vector env / Rust-only, N = 1024", "<= 1.1", vec["vector_us_per_env"] / vec["rust_us_per_env"], 1.1, "le"),
+        ("v1 step, everything on / v0 step with the same faults and motor lag, N = 1024", "<= 1.15",
+         res["scenario_1024"]["v1_us_per_env"] / res["scenario_1024"]["v0_lag_us_per_env"], 1.15, "le"),
         ("2 threads vs 1, N = 4096", ">= 1.7",
          res["threads_4096"]["one_thread_ms"] / res["threads_4096"]["two_threads_ms"], 1.7, "ge"),
         ("speed-up over SyncVectorEnv, N = 1024", ">= 30",
@@ -365,6 +385,8 @@ def requirements(res: dict[str, Any]) -> list[str]:
     rust_1024 = vec["rust_us_per_env"]
     sync_over = vec["sync_us_per_env"] - rust_1024
     p_needed = sync_over * threads / (30.0 - threads)
+    sc = res["scenario_1024"]
+    v1, faults, healthy = sc["v1_us_per_env"], sc["v0_lag_us_per_env"], sc["v0_healthy_lag_us_per_env"]
     return [
         f"- Single env: the step costs {rust:.2f} µs of Rust and {over:.2f} µs of Python per step, "
         f"{null:.2f} µs of which is gymnasium.make's wrapper chain and the loop around a null env. "
@@ -375,6 +397,9 @@ def requirements(res: dict[str, Any]) -> list[str]:
         f"{sync_over:.2f} µs above the Rust cost. With the measured {threads:.2f}x thread speed-up, 30x "
         f"needs the physics of one control step <= {sync_over:.2f} x {threads:.2f} / (30 - {threads:.2f}) "
         f"= {p_needed:.2f} µs; it takes {rust_1024:.2f} µs per vehicle (x{rust_1024 / p_needed:.1f}).",
+        f"- Scenario: against v0's healthy hover with a 30 ms lag a v1 step costs {v1 / healthy:.2f}x. Of that, "
+        f"{faults / healthy:.2f}x is v0's own cost of the same faults (turning cone motors move their rotor axes "
+        f"at every RK4 stage, as in v0's rotor_loss), and {v1 / faults:.2f}x the scenario's parts.",
     ]
 
 
