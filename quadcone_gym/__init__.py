@@ -54,18 +54,13 @@ __all__ = [
     "trade_off_minimizer",
 ]
 
-if "QuadCone-v0" not in registry:
-    register(
-        id="QuadCone-v0",
-        entry_point="quadcone_gym.envs.quadcone:QuadConeEnv",
-        vector_entry_point="quadcone_gym.envs.vector:QuadConeVectorEnv",
-        max_episode_steps=_core.EPISODE_STEPS,
-    )
-if "QuadCone-v1" not in registry:
-    register(
-        id="QuadCone-v1",
-        entry_point="quadcone_gym.envs.quadcone:QuadConeEnv",
-        vector_entry_point="quadcone_gym.envs.vector:QuadConeVectorEnv",
-        max_episode_steps=_core.EPISODE_STEPS,
-        kwargs={"preset": "v1"},
-    )
+# QuadCone-v0: the paper's ideal vehicle (frozen); QuadCone-v1: the same task with the scenario model on.
+for _id, _kwargs in (("QuadCone-v0", {}), ("QuadCone-v1", {"preset": "v1"})):
+    if _id not in registry:
+        register(
+            id=_id,
+            entry_point="quadcone_gym.envs.quadcone:QuadConeEnv",
+            vector_entry_point="quadcone_gym.envs.vector:QuadConeVectorEnv",
+            max_episode_steps=_core.EPISODE_STEPS,
+            kwargs=_kwargs,
+        )
