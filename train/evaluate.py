@@ -1,7 +1,13 @@
 """Measure hover on ``QuadCone-v0`` by the project's one evaluation protocol (EVALUATION.md).
 
 For each requested mode, every controller flies the episodes with reset seeds 1000, 1001, ... (100 by
-default) of ``gym.make("QuadCone-v0", mode=mode)`` with its defaults, one episode after another:
+default) of ``QuadCone-v0`` in that mode with its defaults, all at once: one sub-env per episode of the
+native vector env (``gym.make_vec(..., vectorization_mode="vector_entry_point")``, autoreset disabled,
+sub-env i reset with its own seed), the controller called once per step on the stacked observations. A
+sub-env reset with seed s flies bitwise the episode of ``gym.make("QuadCone-v0", mode=mode)`` reset with
+seed s, and the PPO policy is evaluated row by row (`rowwise_linear`), so that every episode and metric is
+bitwise the one of the one-env-at-a-time loop (`evaluate(..., batched=False)`, kept as the reference;
+``tests/test_batched_eval.py``):
 
 - ``ppo``: the trained policy ``models/<mode>/model.zip`` or ``--model MODE=PATH`` (deterministic
   actions), its observations normalised with the statistics saved with it, found by the naming rule of
@@ -68,7 +74,7 @@ TARGETS: dict[str, tuple[float, float | None]] = {
 }
 DEFAULT_TEMPLATE = Path(__file__).resolve().parent / "results_template.md"
 
-Policy = Any  # a callable obs -> action
+Policy = Any  # policy(obs, env) -> action and policy.batch(obs (K, n), envs) -> actions (K, 8)
 
 
 @dataclass
@@ -108,12 +114,24 @@ def vecnormalize_path(model_path: Path) -> Path:
     return artifacts.stats_path(model_path)
 
 
+def rowwise_linear(x: Any, layer: Any) -> Any:
+    """``layer(x)`` for a ``torch.nn.Linear``, each row's dot products summed in an order that does not
+    depend on the other rows: BLAS picks its kernel (and with it the rounding) by batch size, so
+    ``x @ W.T`` on 100 rows differs in the last bits from the same rows one at a time."""
+    return (x[:, None, :] * layer.weight[None, :, :]).sum(-1) + layer.bias
+
+
 class PPOPolicy:
     """A saved SB3 PPO model as a deterministic obs -> action function.
 
     Its statistics must be where `vecnormalize_path` puts them (`artifacts.MissingStatisticsError`
     otherwise) unless ``normalization=False``; its spaces must be QuadCone-v0's
-    (`artifacts.SpaceMismatchError`)."""
+    (`artifacts.SpaceMismatchError`).
+
+    The action is SB3's deterministic action (the Gaussian mean of the actor network, clipped into the
+    action space), computed with `rowwise_linear` so that a batch of observations gives bitwise the
+    actions of its rows one at a time. It equals ``model.predict(x, deterministic=True)`` up to float32
+    rounding (a few 1e-7)."""
 
     def __init__(self, model_path: Path, normalization: bool = True) -> None:
         import torch
@@ -125,19 +143,52 @@ class PPOPolicy:
         self.model = loaded.model
         self.vecnormalize: Any = loaded.vecnormalize
         self.vecnormalize_file = loaded.stats_path
+        policy = self.model.policy
+        self.layers = [*policy.mlp_extractor.policy_net, policy.action_net]
+        space = self.model.action_space
+        self.low = np.asarray(space.low, dtype=np.float32)
+        self.high = np.asarray(space.high, dtype=np.float32)
+
+    def actions(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
+        """Deterministic actions for a batch of raw observations, shape (K, 35) -> (K, 8)."""
+        import torch
+
+        x = self.vecnormalize.normalize_obs(obs) if self.vecnormalize is not None else obs
+        with torch.no_grad():
+            h = torch.as_tensor(np.asarray(x)).float()
+            for layer in self.layers:
+                h = rowwise_linear(h, layer) if isinstance(layer, torch.nn.Linear) else layer(h)
+        return np.clip(h.numpy(), self.low, self.high).astype(np.float32)
 
     def __call__(self, obs: NDArray[np.float32], env: gym.Env[Any, Any]) -> NDArray[np.float32]:
-        x = self.vecnormalize.normalize_obs(obs[None, :]) if self.vecnormalize is not None else obs[None, :]
-        action, _ = self.model.predict(x, deterministic=True)
-        return np.asarray(action[0], dtype=np.float32)
+        return self.actions(obs[None, :])[0]
+
+    def batch(self, obs: NDArray[np.float32], envs: Any) -> NDArray[np.float32]:
+        return self.actions(obs)
 
 
-def open_loop_policy(obs: NDArray[np.float32], env: gym.Env[Any, Any]) -> NDArray[np.float32]:
-    return np.asarray(env.unwrapped.open_loop_action(), dtype=np.float32)  # type: ignore[attr-defined]
+class OpenLoopPolicy:
+    """The paper's open-loop inputs for each env's current rotor state (eq. 28-29, then eq. 30-33)."""
+
+    def __call__(self, obs: NDArray[np.float32], env: gym.Env[Any, Any]) -> NDArray[np.float32]:
+        return np.asarray(env.unwrapped.open_loop_action(), dtype=np.float32)  # type: ignore[attr-defined]
+
+    def batch(self, obs: NDArray[np.float32], envs: Any) -> NDArray[np.float32]:
+        return np.asarray(envs.unwrapped.open_loop_actions(), dtype=np.float32)
 
 
-def zero_policy(obs: NDArray[np.float32], env: gym.Env[Any, Any]) -> NDArray[np.float32]:
-    return np.zeros(8, dtype=np.float32)
+class ZeroPolicy:
+    """The zero action."""
+
+    def __call__(self, obs: NDArray[np.float32], env: gym.Env[Any, Any]) -> NDArray[np.float32]:
+        return np.zeros(8, dtype=np.float32)
+
+    def batch(self, obs: NDArray[np.float32], envs: Any) -> NDArray[np.float32]:
+        return np.zeros((len(obs), 8), dtype=np.float32)
+
+
+open_loop_policy = OpenLoopPolicy()
+zero_policy = ZeroPolicy()
 
 
 def run_episode(env: gym.Env[Any, Any], policy: Policy, seed: int,
@@ -176,9 +227,13 @@ def run_episode(env: gym.Env[Any, Any], policy: Policy, seed: int,
     )
 
 
-def evaluate(mode: str, policy: Policy, seeds: list[int],
-             trace_seeds: tuple[int, ...] = ()) -> tuple[list[Episode], dict[int, Trace]]:
-    """Runs ``policy`` on the given reset seeds of ``QuadCone-v0`` in ``mode`` (one env, in order)."""
+def evaluate(mode: str, policy: Policy, seeds: list[int], trace_seeds: tuple[int, ...] = (),
+             batched: bool = True) -> tuple[list[Episode], dict[int, Trace]]:
+    """Runs ``policy`` on the given reset seeds of ``QuadCone-v0`` in ``mode``: all episodes at once in one
+    vector env (`evaluate_batched`), or with ``batched=False`` in one env, one after another (the
+    reference loop; same episodes bitwise)."""
+    if batched:
+        return evaluate_batched(mode, policy, seeds, trace_seeds)
     env = gym.make(ENV_ID, mode=mode)
     episodes: list[Episode] = []
     traces: dict[int, Trace] = {}
@@ -189,6 +244,65 @@ def evaluate(mode: str, policy: Policy, seeds: list[int],
             traces[seed] = trace
     env.close()
     return episodes, traces
+
+
+def evaluate_batched(mode: str, policy: Policy, seeds: list[int],
+                     trace_seeds: tuple[int, ...] = ()) -> tuple[list[Episode], dict[int, Trace]]:
+    """`run_episode` for every seed at once: sub-env i of one native vector env (autoreset disabled) is
+    reset with ``seeds[i]`` and flies exactly one episode; ``policy.batch`` is called once per step on
+    all observations. A sub-env keeps stepping after its episode has ended (its records stop there)."""
+    k = len(seeds)
+    envs = gym.make_vec(ENV_ID, num_envs=k, vectorization_mode="vector_entry_point", mode=mode,
+                        autoreset_mode="Disabled")
+    obs, info = envs.reset(seed=list(seeds))
+    limit = _core.EPISODE_STEPS
+    distances = np.zeros((k, limit + 1))
+    cos_tilt = np.ones((k, limit + 1), dtype=np.float32)
+    distances[:, 0] = info["distance"]
+    cos_tilt[:, 0] = obs[:, COS_TILT_INDEX]
+    rets = np.zeros(k)
+    steps = np.zeros(k, dtype=np.int64)
+    done = np.zeros(k, dtype=bool)
+    survived = np.zeros(k, dtype=bool)
+    fault_times = np.full(k, np.nan)
+    traced = {i: Trace() for i, s in enumerate(seeds) if s in trace_seeds}
+
+    def record_traces(info: dict[str, Any], obs: NDArray[np.float32], live: NDArray[np.bool_]) -> None:
+        for i, tr in traced.items():
+            if live[i]:
+                tr.time.append(float(info["time"][i]))
+                tr.distance.append(float(info["distance"][i]))
+                tr.tilt.append(tilt_deg(obs[i]))
+                tr.rates.append([float(v) for v in info["applied_rates"][i]])
+
+    record_traces(info, obs, ~done)
+    while not done.all():
+        obs, reward, terminated, truncated, info = envs.step(policy.batch(obs, envs))
+        live = ~done
+        rets[live] += reward[live]
+        steps[live] += 1
+        rows = np.flatnonzero(live)
+        distances[rows, steps[rows]] = info["distance"][rows]
+        cos_tilt[rows, steps[rows]] = obs[rows, COS_TILT_INDEX]
+        record_traces(info, obs, live)
+        ended = live & (terminated | truncated)
+        survived[ended] = truncated[ended] & ~terminated[ended]
+        fault_times[ended] = info["fault_time"][ended]
+        done |= ended
+    envs.close()
+    episodes = []
+    for i, seed in enumerate(seeds):
+        d = distances[i, : steps[i] + 1]
+        # tilt_deg decreases with cos tilt: the largest tilt is that of the smallest cos tilt.
+        max_tilt = tilt_deg(np.array([0.0] * COS_TILT_INDEX + [cos_tilt[i, : steps[i] + 1].min()],
+                                     dtype=np.float32))
+        ft = float(fault_times[i])
+        episodes.append(Episode(
+            seed=seed, ret=float(rets[i]), survived=bool(survived[i]),
+            success=bool(survived[i]) and bool(d.max() <= SUCCESS_DISTANCE),
+            pos_rms=float(np.sqrt(np.mean(d**2))), max_tilt=max_tilt, steps=int(steps[i]),
+            max_distance=float(d.max()), fault_time=ft if math.isfinite(ft) and ft >= 0 else None))
+    return episodes, {seeds[i]: tr for i, tr in traced.items()}
 
 
 def summarize(episodes: list[Episode]) -> dict[str, float]:
