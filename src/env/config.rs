@@ -5,9 +5,10 @@
 use crate::analysis::{fault_hover_cone_rate, hover_rotor_rates};
 use crate::params::{Error, Params, SCALAR_FIELDS};
 
+use super::delay::MAX_DELAY_CONTROL_STEPS;
 use super::disturbances::Disturbances;
 use super::faults::{FailedRotors, Faults, PATTERN_NAMES};
-use super::observe::ObservationLayout;
+use super::layout::ObservationLayout;
 use super::randomize::Randomization;
 use super::sensors::{Sensors, SENSOR_GROUPS};
 
@@ -719,14 +720,14 @@ impl EnvConfig {
                 ));
             }
         }
-        let max_delay = super::action::MAX_DELAY_CONTROL_STEPS * self.substeps;
+        let max_delay = MAX_DELAY_CONTROL_STEPS * self.substeps;
         if self.actuators.delay_steps > max_delay {
             return Err(Error::invalid(
                 "action_delay",
                 self.actuators.delay_steps,
                 format!(
                     "must be <= {max_delay} physics steps ({} control steps)",
-                    super::action::MAX_DELAY_CONTROL_STEPS
+                    MAX_DELAY_CONTROL_STEPS
                 ),
             ));
         }

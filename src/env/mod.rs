@@ -1,9 +1,10 @@
 //! The core of the `QuadCone-v0` and `QuadCone-v1` environments for N environments stepped in one
 //! call: the task configuration and its presets (`config`), faults per arm (`faults`), the action
-//! mapping with the admissible-region clipping of eq. 37 and the actuation delay (`action`), sensors
-//! (`sensors`), domain randomisation (`randomize`), wind and gusts (`disturbances`), the start
-//! (`reset`), observation and reward (`observe`), and the per-environment state and its snapshots
-//! (`slot`). The Python `QuadConeEnv` is the N = 1 case of this code, the vector envs the N > 1 case.
+//! mapping with the admissible-region clipping of eq. 37 (`action`), the actuation delay (`delay`),
+//! sensors (`sensors`), domain randomisation (`randomize`), wind and gusts (`disturbances`), the start
+//! (`reset`), the observation's layout (`layout`), observation and reward (`observe`), and the
+//! per-environment state and its snapshots (`slot`). The Python `QuadConeEnv` is the N = 1 case of this
+//! code, the vector envs the N > 1 case.
 //!
 //! Every random draw (the start, the fault pattern and instant, the episode's parameters, sensor noise,
 //! gusts) comes from a per-environment ChaCha12 generator (the engine of rand's `StdRng`) seeded from
@@ -12,8 +13,10 @@
 
 pub mod action;
 pub mod config;
+pub mod delay;
 pub mod disturbances;
 pub mod faults;
+pub mod layout;
 pub mod observe;
 pub mod randomize;
 pub mod reset;
@@ -29,13 +32,11 @@ use crate::params::Error;
 
 pub use action::{map_action, nominal_rates, ACT_LEN};
 pub use config::{Autoreset, EnvConfig, Mode, Value};
-pub use observe::{
-    distance, observe, reward_terms, ObservationLayout, DIVERGENCE_BOUND, N_TERMS, OBS_LEN_V0, OBS_MAX, RATE_BOUND,
-    REWARD_TERMS, VEL_BOUND,
-};
+pub use layout::{ObservationLayout, OBS_LEN_V0, OBS_MAX, RATE_BOUND, VEL_BOUND};
+pub use observe::{distance, observe, reward_terms, DIVERGENCE_BOUND, N_TERMS, REWARD_TERMS};
 pub use slot::{FinalInfo, Slot, StepOut};
 
-use action::delay_segments;
+use delay::delay_segments;
 use observe::{diverged, observed_motor_rates};
 use reset::reset_slot;
 use slot::{Snapshot, SNAPSHOT_FORMAT, SNAPSHOT_VERSION};

@@ -5,8 +5,6 @@ use rand_chacha::ChaCha12Rng;
 
 use crate::params::{Error, Params};
 
-use super::config::Actuators;
-
 /// Relative half-widths of the uniform per-episode draws around the nominal values: a value v becomes
 /// v·(1 + u), u uniform in [−r, r] (default: all 0, no randomisation; v1: ±15 % on mass, inertia,
 /// k_f and k_m).
@@ -47,9 +45,9 @@ impl Randomization {
         Ok(())
     }
 
-    /// The episode's parameters: the nominal ones with the randomised fields drawn, then the motor time
-    /// constants drawn from `actuators.motor_tau_range` if set. Draws only for what is switched on.
-    pub fn draw(&self, nominal: &Params, actuators: &Actuators, rng: &mut ChaCha12Rng) -> Params {
+    /// The episode's parameters: the nominal ones with the randomised fields drawn, then both motor time
+    /// constants drawn from `motor_tau_range` if given. Draws only for what is switched on.
+    pub fn draw(&self, nominal: &Params, motor_tau_range: Option<(f64, f64)>, rng: &mut ChaCha12Rng) -> Params {
         let mut p = *nominal;
         let mut scale = |r: f64, v: &mut f64| {
             if r > 0.0 {
@@ -63,7 +61,7 @@ impl Randomization {
         scale(self.k_f, &mut p.k_f);
         scale(self.k_m, &mut p.k_m);
         scale(self.arm_length, &mut p.arm_length);
-        if let Some((lo, hi)) = actuators.motor_tau_range {
+        if let Some((lo, hi)) = motor_tau_range {
             p.cone_motor_tau = rng.random_range(lo..=hi);
             p.rotor_motor_tau = rng.random_range(lo..=hi);
         }

@@ -10,8 +10,9 @@ use rand::Rng;
 use crate::analysis::HOVER_CONE_ANGLES;
 use crate::model::{rest_state, Model, CONE_ANGLE, CONE_RATE, POS, QUAT, RATES, ROTOR_RATE, VEL};
 
-use super::action::{nominal_rates, DelayLine};
+use super::action::nominal_rates;
 use super::config::{EnvConfig, Mode};
+use super::delay::DelayLine;
 use super::faults::{self, ArmFaults};
 use super::observe::{observe, observed_motor_rates, N_TERMS};
 use super::slot::Slot;
@@ -94,7 +95,9 @@ pub fn reset_slot(cfg: &EnvConfig, nominal: &Model, slot: &mut Slot, perturb: bo
 
     // The scenario's per-episode draws, each only when its part is switched on.
     if cfg.randomizes_model() {
-        slot.params = cfg.randomization.draw(&cfg.params, &cfg.actuators, &mut slot.rng);
+        slot.params = cfg
+            .randomization
+            .draw(&cfg.params, cfg.actuators.motor_tau_range, &mut slot.rng);
         // The draws stay inside the validated ranges (relative half-widths below 1), so the model is valid.
         slot.model = Model::new(slot.params).expect("randomised parameters are valid");
     } else if slot.params != cfg.params {

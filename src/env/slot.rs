@@ -9,10 +9,11 @@ use serde::{Deserialize, Serialize};
 use crate::model::{is_finite, rest_state, Inputs, Model, State, STATE_LEN};
 use crate::params::{Error, Params, SCALAR_FIELDS};
 
-use super::action::{DelayLine, MAX_DELAY_CONTROL_STEPS};
+use super::delay::{DelayLine, MAX_DELAY_CONTROL_STEPS};
 use super::disturbances::{Gust, Weather, MAX_GUSTS};
 use super::faults::ArmFaults;
-use super::observe::{N_TERMS, OBS_MAX};
+use super::layout::OBS_MAX;
+use super::observe::N_TERMS;
 use super::sensors::N_SENSED;
 
 /// Results of the last step (or reset) of one environment.
