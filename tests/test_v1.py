@@ -182,3 +182,21 @@ def test_the_docstring_documents_every_option_with_its_unit_and_defaults() -> No
         for name, start, length, _, _ in core.observation_layout():
             index = str(start) if length == 1 else f"{start}-{start + length - 1}"
             assert f"| {index} |" in doc and f"(`{name}`)" in doc
+
+
+def test_vector_env_infos_carry_each_new_episodes_draws() -> None:
+    n = 3
+    vec = gym.make_vec("QuadCone-v1", num_envs=n, vectorization_mode="vector_entry_point", max_episode_steps=5)
+    _, infos = vec.reset(seed=40)
+    assert infos["_scenario"].all()
+    for i in range(n):
+        _, single = gym.make("QuadCone-v1").reset(seed=40 + i)
+        assert infos["scenario"][i] == single["scenario"]
+    seen = 0
+    for _ in range(12):
+        _, _, _, _, infos = vec.step(np.zeros((n, 8), dtype=np.float32))
+        if "scenario" in infos:
+            for i in np.flatnonzero(infos["_scenario"]):
+                assert infos["scenario"][i]["mass"] > 0
+                seen += 1
+    assert seen >= n, "the autoresets' draws were not reported"

@@ -135,7 +135,19 @@ class QuadConeVectorEnv(CoreOwner, VectorEnv[NDArray[np.float32], NDArray[np.flo
             self._core.reset(int(i), perturb)
         self._seeded = True
         obs, _, _, _ = self._core.outputs()
-        return obs, vector_infos(self._core.details(), self._control_dt, with_terms=False)
+        infos = vector_infos(self._core.details(), self._control_dt, with_terms=False)
+        self._add_scenarios(infos, mask)
+        return obs, infos
+
+    def _add_scenarios(self, infos: dict[str, Any], mask: NDArray[np.bool_]) -> None:
+        """The episode draws (``core.scenario(i)``, as in the single env's reset info) of the sub-envs that
+        have just started an episode, as ``infos["scenario"]`` (an object array) with its ``_scenario``
+        mask."""
+        scenario = np.full(self.num_envs, None, dtype=object)
+        for i in np.flatnonzero(mask):
+            scenario[i] = self._core.scenario(int(i))
+        infos["scenario"] = scenario
+        infos["_scenario"] = mask
 
     def step(self, actions: Any) -> tuple[NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_],
                                           NDArray[np.bool_], dict[str, Any]]:
@@ -152,6 +164,8 @@ class QuadConeVectorEnv(CoreOwner, VectorEnv[NDArray[np.float32], NDArray[np.flo
         obs, reward, terminated, truncated = self._core.step(a, self._autoreset)
         d = self._core.details()
         infos = vector_infos(d, self._control_dt)
+        if d["reset"].any():
+            self._add_scenarios(infos, d["reset"])
         if self._autoreset == "same_step":
             done = d["reset"] & (terminated | truncated)
             if done.any():

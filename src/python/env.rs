@@ -341,7 +341,8 @@ impl EnvCoreHandle {
         d.set_item("rotor_motor_tau", p.rotor_motor_tau)?;
         let arms: Vec<usize> = (0..4).filter(|k| s.faults.pending[*k]).map(|k| k + 1).collect();
         d.set_item("failed_rotors", arms)?;
-        d.set_item("fault_at_start", s.faults.active && s.steps == 0)?;
+        let faulty = s.faults.pending.iter().any(|f| *f);
+        d.set_item("fault_at_start", faulty && s.fault_step.is_none())?;
         d.set_item("fault_time", fault_time(s, self.core.config().control_dt()))?;
         d.set_item("sensor_bias", s.bias.to_vec())?;
         d.set_item("wind", s.weather.wind.as_slice().to_vec())?;
