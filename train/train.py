@@ -98,6 +98,25 @@ def parse_policy_kwargs(value: Any) -> dict[str, Any]:
     raise TypeError(f"policy_kwargs must be a dict or a string, got {value!r}")
 
 
+def linear_schedule(start: float) -> Any:
+    """SB3 schedule falling linearly from ``start`` at the first update to 0 at the end of the budget."""
+
+    def schedule(progress_remaining: float) -> float:
+        return progress_remaining * start
+
+    return schedule
+
+
+def parse_schedules(ppo_kwargs: dict[str, Any]) -> None:
+    """rl-zoo3's ``lin_<value>`` for ``learning_rate`` and ``clip_range``: a linear schedule from value."""
+    for key in ("learning_rate", "clip_range"):
+        value = ppo_kwargs.get(key)
+        if isinstance(value, str):
+            if not value.startswith("lin_"):
+                raise ValueError(f"{key}: expected a number or lin_<number>, got {value!r}")
+            ppo_kwargs[key] = linear_schedule(float(value[4:]))
+
+
 def check_seed_range(first: int, count: int, what: str) -> None:
     """Refuses seed ranges that overlap the reserved evaluation seeds 1000-1099."""
     last = first + count - 1
@@ -391,6 +410,7 @@ def main(argv: list[str] | None = None) -> int:
     norm_kwargs = dict(hp.get("normalize_kwargs") or {})
     ppo_kwargs = {k: v for k, v in hp.items() if k not in NON_PPO_KEYS}
     ppo_kwargs["policy_kwargs"] = parse_policy_kwargs(ppo_kwargs.get("policy_kwargs"))
+    parse_schedules(ppo_kwargs)
     ppo_kwargs["n_steps"] = int(ppo_kwargs.get("n_steps", 2048))
     # The rollout buffer holds n_steps * n_envs samples; keep batch_size a divisor when --n-envs shrinks it.
     if "batch_size" in ppo_kwargs:
