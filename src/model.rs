@@ -565,19 +565,17 @@ impl Model {
     fn rk4_step_from(&self, y: &mut State, u: &Inputs, axes1: [Vector3<f64>; 4], ext: &External) -> [Vector3<f64>; 4] {
         let h = self.params.dt;
         let k1 = self.derivative_with_axes(y, u, &axes1, &self.arm_rates(y), ext);
+        let start = angles(y);
         let y2 = axpy(y, 0.5 * h, &k1);
-        let axes2 = self.rotor_axes(&y2);
+        // An arm whose cone angle did not move between stages keeps its rotor axis (a cone motor at
+        // rest, or stages 2 and 3 under a constant cone rate): only the others are evaluated again.
+        let axes2 = self.axes_moved(&start, &axes1, &y2);
         let k2 = self.derivative_with_axes(&y2, u, &axes2, &self.arm_rates(&y2), ext);
         let y3 = axpy(y, 0.5 * h, &k2);
-        // Stages 2 and 3 share their cone angles whenever the cone rates are constant (ideal motors).
-        let axes3 = if y3[CONE_ANGLE..CONE_ANGLE + 4] == y2[CONE_ANGLE..CONE_ANGLE + 4] {
-            axes2
-        } else {
-            self.rotor_axes(&y3)
-        };
+        let axes3 = self.axes_moved(&angles(&y2), &axes2, &y3);
         let k3 = self.derivative_with_axes(&y3, u, &axes3, &self.arm_rates(&y3), ext);
         let y4 = axpy(y, h, &k3);
-        let axes4 = self.rotor_axes(&y4);
+        let axes4 = self.axes_moved(&angles(&y3), &axes3, &y4);
         let k4 = self.derivative_with_axes(&y4, u, &axes4, &self.arm_rates(&y4), ext);
         for i in 0..STATE_LEN {
             y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
@@ -590,8 +588,22 @@ impl Model {
             y[a.clone()].copy_from_slice(&y4[a]);
             axes4
         } else {
-            self.rotor_axes(y)
+            self.axes_moved(&start, &axes1, y)
         }
+    }
+
+    /// The rotor axes at `to`'s cone angles, given `axes` at the angles `from`: an arm whose angle is
+    /// unchanged keeps its axis (the same value a fresh evaluation gives), the others are evaluated.
+    #[inline]
+    fn axes_moved(&self, from: &[f64; 4], axes: &[Vector3<f64>; 4], to: &State) -> [Vector3<f64>; 4] {
+        std::array::from_fn(|k| {
+            let theta = to[CONE_ANGLE + k];
+            if theta == from[k] {
+                axes[k]
+            } else {
+                self.rotor_axis(k, theta)
+            }
+        })
     }
 
     /// RK4 step for ideal motors, whose rates are constant over the step (`rates`): the cone angles
@@ -669,6 +681,12 @@ impl Model {
             }
         }
     }
+}
+
+/// The four cone angles of a state.
+#[inline]
+fn angles(y: &State) -> [f64; 4] {
+    std::array::from_fn(|k| y[CONE_ANGLE + k])
 }
 
 /// Physics steps between fresh evaluations of sin and cos of the cone angles (constant cone rates).
