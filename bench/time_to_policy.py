@@ -194,7 +194,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--eval-every", type=int, default=10_000)
     ap.add_argument("--eval-episodes", type=int, default=20)
     ap.add_argument("--threshold", type=float, default=0.9)
-    ap.add_argument("--torch-threads", type=int, default=1)
+    ap.add_argument("--torch-threads", type=int, default=2, help="as train/quickstart.py passes to train.py")
     ap.add_argument("--stop-at-crossing", action="store_true", help="stop each run at its crossing")
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "time_to_policy")
     ap.add_argument("--readme", action="store_true", help="refill the README block quoting the Markdown")

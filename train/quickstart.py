@@ -1,12 +1,15 @@
 """The README's main job: train a fault-tolerant hover policy on a short budget, then evaluate it.
 
-    python train/quickstart.py [--timesteps 300000] [--out runs/quickstart]
+    python train/quickstart.py [--timesteps N] [--out runs/quickstart]
 
-Trains PPO in `rotor_loss` mode (all four rotor motors dead) with `train/train.py`, then runs
+Trains PPO in `rotor_loss` mode (all four rotor motors dead) with `train/train.py` and the hyperparameters
+of `train/hyperparams/quickstart.yml` for their ``n_timesteps`` (the budget that
+`bench/time_to_policy.py` shows is enough, with margin), without periodic evaluation, then runs
 `train/evaluate.py` on it by the evaluation protocol (reset seeds 1000-1099) beside the paper's open-loop
 inputs and zero action, and prints the fault-mode hover reward and success rate. The committed policies in
-`models/` were trained the same way on the full budgets of `train/hyperparams/`. After Ctrl-C during the
-training, `python train/train.py --resume runs/quickstart/model` finishes it (see `train/train.py`).
+`models/` were trained with `train/train.py` on the full budgets of `train/hyperparams/<mode>.yml`. After
+Ctrl-C during the training, `python train/train.py --resume runs/quickstart/model` finishes it (see
+`train/train.py`).
 """
 
 from __future__ import annotations
@@ -18,6 +21,15 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+HYPERPARAMS = HERE / "hyperparams" / "quickstart.yml"
+
+
+def default_budget() -> int:
+    """The quickstart's budget: ``n_timesteps`` of its hyperparameter file."""
+    import yaml
+
+    with open(HYPERPARAMS) as f:
+        return int(yaml.safe_load(f)["QuadCone-v0"]["n_timesteps"])
 
 
 def run(cmd: list[str]) -> int:
@@ -33,7 +45,8 @@ def run(cmd: list[str]) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--timesteps", type=int, default=300_000, help="training steps (default: 300000)")
+    budget = default_budget()
+    ap.add_argument("--timesteps", type=int, default=budget, help=f"training steps (default: {budget})")
     ap.add_argument("--episodes", type=int, default=100, help="evaluation episodes (default: 100)")
     ap.add_argument("--out", type=Path, default=Path("runs/quickstart"), help="output folder")
     args = ap.parse_args(argv)
@@ -43,8 +56,9 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--episodes must be in 1..100, got {args.episodes}")
     model_dir = args.out / "model"
     eval_dir = args.out / "evaluation"
-    rc = run([sys.executable, str(HERE / "train.py"), "--mode", "rotor_loss", "--timesteps",
-              str(args.timesteps), "--out", str(model_dir), "--tensorboard-log", ""])
+    rc = run([sys.executable, str(HERE / "train.py"), "--mode", "rotor_loss", "--hyperparams", str(HYPERPARAMS),
+              "--timesteps", str(args.timesteps), "--out", str(model_dir), "--tensorboard-log", "",
+              "--eval-freq", "0", "--torch-threads", "2"])
     if rc != 0:
         print(f"training stopped (exit code {rc}); finish it and evaluate it with\n"
               f"  python {HERE / 'train.py'} --resume {model_dir}\n"
