@@ -1,6 +1,6 @@
 """Time to a policy: env steps and training wall time until the quickstart's PPO flies the protocol.
 
-    python bench/time_to_policy.py [--seeds 0 100 200] [--timesteps 150000] [--hyperparams FILE]
+    python bench/time_to_policy.py [--seeds 0 100 200] [--timesteps N] [--hyperparams FILE] [--readme]
 
 For each training seed, trains the quickstart configuration (``train/hyperparams/quickstart.yml``, built the
 way ``train/train.py`` builds it: the same vector env, normalisation, seeds and torch threads) and, every
@@ -189,7 +189,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="override a hyperparameter of the file (VALUE read as YAML), for trials")
     ap.add_argument("--mode", default="rotor_loss")
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 100, 200], help="training seeds")
-    ap.add_argument("--timesteps", type=int, default=150_000, help="training budget per seed")
+    ap.add_argument("--timesteps", type=int, default=None,
+                    help="training budget per seed (default: the file's n_timesteps, the quickstart's budget)")
     ap.add_argument("--n-envs", type=int, default=None, help="override the YAML n_envs")
     ap.add_argument("--eval-every", type=int, default=10_000)
     ap.add_argument("--eval-episodes", type=int, default=20)
@@ -210,6 +211,8 @@ def main(argv: list[str] | None = None) -> int:
         if not sep:
             ap.error(f"--set expects KEY=VALUE, got {item!r}")
         hp[key] = yaml.safe_load(value)
+    if args.timesteps is None:
+        args.timesteps = int(hp["n_timesteps"])
     load_before = os.getloadavg()[0]
     runs = []
     for seed in args.seeds:
@@ -234,7 +237,8 @@ def main(argv: list[str] | None = None) -> int:
     cpu = next((line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name")),
                platform.processor()) if Path("/proc/cpuinfo").exists() else platform.processor()
     result = {
-        "command": " ".join(["python", "bench/time_to_policy.py", *(argv if argv is not None else sys.argv[1:])]),
+        "command": " ".join(["python", "bench/time_to_policy.py",
+                             *(a for a in (argv if argv is not None else sys.argv[1:]) if a != "--readme")]),
         "hyperparams_file": hp_file, "overrides": args.set, "hyperparams": {k: str(v) for k, v in hp.items()},
         "mode": args.mode,
         "timesteps": args.timesteps, "eval_every": args.eval_every, "eval_episodes": args.eval_episodes,

@@ -29,3 +29,14 @@ def test_docs_quote_the_committed_benchmark_tables(doc: str, source: str) -> Non
     assert block, f"{doc} has no block quoting {source}"
     generated = (README.parent / source).read_text(encoding="utf-8").strip("\n")
     assert block.group(1) == generated, f"{doc}'s copy of {source} is stale: rerun the script that writes it"
+
+
+def test_readme_quotes_the_time_to_a_policy() -> None:
+    # bench/time_to_policy.py --readme refills this block.
+    text = README.read_text(encoding="utf-8")
+    source = "bench/time_to_policy.md"
+    block = re.search(rf"<!-- begin {re.escape(source)} -->\n(.*?)\n<!-- end {re.escape(source)} -->", text, re.S)
+    assert block, f"README has no block quoting {source}"
+    generated = (README.parent / source).read_text(encoding="utf-8").strip("\n")
+    assert block.group(1) == generated, \
+        f"README's copy of {source} is stale: rerun python bench/time_to_policy.py --readme"
