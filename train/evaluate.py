@@ -140,9 +140,20 @@ class PPOPolicy:
 
         torch.set_num_threads(1)
         loaded = artifacts.load(model_path, QuadConeSB3VecEnv(1), normalization=normalization, training=False)
-        self.model = loaded.model
-        self.vecnormalize: Any = loaded.vecnormalize
         self.vecnormalize_file = loaded.stats_path
+        self.use(loaded.model, loaded.vecnormalize)
+
+    @classmethod
+    def from_model(cls, model: Any, vecnormalize: Any) -> PPOPolicy:
+        """The policy of a model in memory (e.g. during training), with its statistics or None."""
+        self = cls.__new__(cls)
+        self.vecnormalize_file = None
+        self.use(model, vecnormalize)
+        return self
+
+    def use(self, model: Any, vecnormalize: Any) -> None:
+        self.model = model
+        self.vecnormalize: Any = vecnormalize
         policy = self.model.policy
         self.layers = [*policy.mlp_extractor.policy_net, policy.action_net]
         space = self.model.action_space
@@ -254,7 +265,7 @@ def evaluate_batched(mode: str, policy: Policy, seeds: list[int],
     k = len(seeds)
     envs = gym.make_vec(ENV_ID, num_envs=k, vectorization_mode="vector_entry_point", mode=mode,
                         autoreset_mode="Disabled")
-    obs, info = envs.reset(seed=list(seeds))
+    obs, info = envs.reset(seed=list(seeds))  # type: ignore[arg-type]  # one seed per sub-env
     limit = _core.EPISODE_STEPS
     distances = np.zeros((k, limit + 1))
     cos_tilt = np.ones((k, limit + 1), dtype=np.float32)
