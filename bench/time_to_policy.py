@@ -106,10 +106,14 @@ def run_seed(train: ModuleType, evaluate: ModuleType, hp: dict[str, Any], args: 
             self.clock = time.perf_counter()
 
         def _on_rollout_start(self) -> None:
-            steps = int(self.model.num_timesteps)
-            if steps < self.next_eval:
+            if int(self.model.num_timesteps) < self.next_eval:
                 return
             self.train_seconds += time.perf_counter() - self.clock
+            self.evaluate()
+            self.clock = time.perf_counter()
+
+        def evaluate(self) -> None:
+            steps = int(self.model.num_timesteps)
             t = time.perf_counter()
             policy = evaluate.PPOPolicy.from_model(self.model, self.model.get_vec_normalize_env())
             episodes, _ = evaluate.evaluate(args.mode, policy, eval_seeds)
@@ -123,13 +127,14 @@ def run_seed(train: ModuleType, evaluate: ModuleType, hp: dict[str, Any], args: 
             self.crossed = self.crossed or success >= args.threshold
             while self.next_eval <= steps:
                 self.next_eval += args.eval_every
-            self.clock = time.perf_counter()
 
         def _on_step(self) -> bool:
             return not (args.stop_at_crossing and self.crossed)
 
         def _on_training_end(self) -> None:
             self.train_seconds += time.perf_counter() - self.clock
+            if int(self.model.num_timesteps) >= self.next_eval and not (args.stop_at_crossing and self.crossed):
+                self.evaluate()  # the policy at the end of the budget
 
     cb = Checkpoints()
     model.learn(total_timesteps=args.timesteps, callback=cb, progress_bar=False)
