@@ -7,7 +7,7 @@ use crate::params::{Error, Params, SCALAR_FIELDS};
 
 use super::delay::MAX_DELAY_CONTROL_STEPS;
 use super::disturbances::Disturbances;
-use super::faults::{FailedRotors, Faults, PATTERN_NAMES};
+use super::faults::{FailedRotors, Faults};
 use super::layout::ObservationLayout;
 use super::randomize::Randomization;
 use super::sensors::{Sensors, SENSOR_GROUPS};
@@ -522,27 +522,9 @@ impl EnvConfig {
                     _ => FailedRotors::Arms(arms(name, v)?),
                 }
             }
-            "fault_pattern_weights" => {
-                let w = reals::<6>(name, v)?;
-                if w.iter().any(|x| !(x.is_finite() && *x >= 0.0)) || w.iter().sum::<f64>() <= 0.0 {
-                    return Err(Error::invalid(
-                        name,
-                        v,
-                        format!(
-                            "must be 6 finite weights >= 0 with a positive sum, for {}",
-                            PATTERN_NAMES.join(", ")
-                        ),
-                    ));
-                }
-                self.faults.pattern_weights = w;
-            }
-            "rotor_effectiveness" => {
-                let e = reals::<4>(name, v)?;
-                if e.iter().any(|x| !(0.0..=1.0).contains(x)) {
-                    return Err(Error::invalid(name, v, "each entry must lie in [0, 1]"));
-                }
-                self.faults.rotor_effectiveness = e;
-            }
+            // Their ranges are checked with the other faults' by `validated`.
+            "fault_pattern_weights" => self.faults.pattern_weights = reals::<6>(name, v)?,
+            "rotor_effectiveness" => self.faults.rotor_effectiveness = reals::<4>(name, v)?,
             "stuck_cones" => self.faults.stuck_cones = arms(name, v)?,
             "motor_tau_range" => self.actuators.motor_tau_range = Some(range(name, v)?),
             "action_delay" => self.actuators.delay_steps = count(name, v)?,
@@ -747,8 +729,8 @@ impl EnvConfig {
         2.0 * self.terminate_distance
     }
 
-    /// Whether any per-episode draw beyond v0's start and fault instant is configured (parameters,
-    /// motor lag, sensor bias, disturbances).
+    /// Whether each episode draws its own vehicle (randomised parameters or motor time constants), and so
+    /// needs a model of its own.
     pub fn randomizes_model(&self) -> bool {
         self.randomization.is_active() || self.actuators.motor_tau_range.is_some()
     }

@@ -56,7 +56,10 @@ impl Faults {
             return Err(Error::invalid(
                 "fault_pattern_weights",
                 format!("{w:?}"),
-                "must be 6 finite weights >= 0 with a positive sum",
+                format!(
+                    "must be 6 finite weights >= 0 with a positive sum, for {}",
+                    PATTERN_NAMES.join(", ")
+                ),
             ));
         }
         if let Some(e) = self.rotor_effectiveness.iter().find(|e| !(0.0..=1.0).contains(*e)) {
