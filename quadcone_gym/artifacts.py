@@ -176,7 +176,7 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
     atomic_write_bytes(path, text.encode("utf-8"))
 
 
-def atomic_write_json(path: str | os.PathLike[str], obj: Any, indent: int = 2) -> None:
+def atomic_write_json(path: str | os.PathLike[str], obj: Any, indent: int | None = 2) -> None:
     """`atomic_write_bytes` of ``obj`` as JSON, with a final newline."""
     atomic_write_text(path, json.dumps(obj, indent=indent) + "\n")
 

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn, VecEnvWrapper
 
 from . import _core
 from ._validate import as_real_array, check_count
@@ -129,3 +130,37 @@ class QuadConeSB3VecEnv(CoreOwner, VecEnv):
     @property
     def reward_terms(self) -> tuple[str, ...]:
         return tuple(_core.REWARD_TERMS)
+
+
+class ActionRatePenalty(VecEnvWrapper):
+    """Adds an action-rate penalty to the reward: ``-weight * mean_k |a_k(t) - a_k(t-1)|`` on the actions
+    clipped to [-1, 1], so that a trained policy's motor commands do not switch from step to step (the
+    first step of an episode has no previous action and no penalty). ``info["action_rate"]`` carries the
+    unweighted mean |Δa| of the step. A training-side reward term: the env's own reward is unchanged."""
+
+    def __init__(self, venv: VecEnv, weight: float) -> None:
+        if not (isinstance(weight, (int, float)) and math.isfinite(weight) and weight >= 0):
+            raise ValueError(f"weight must be a finite number >= 0, got {weight!r}")
+        super().__init__(venv)
+        self.weight = float(weight)
+        self._prev = np.zeros((venv.num_envs, 8), dtype=np.float32)
+        self._has_prev = np.zeros(venv.num_envs, dtype=bool)
+        self._actions: np.ndarray | None = None
+
+    def reset(self) -> Any:
+        self._has_prev[:] = False
+        return self.venv.reset()
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = np.clip(np.asarray(actions, dtype=np.float32), -1.0, 1.0)
+        self.venv.step_async(actions)
+
+    def step_wait(self) -> VecEnvStepReturn:
+        obs, reward, done, infos = self.venv.step_wait()
+        assert self._actions is not None
+        change = np.where(self._has_prev, np.abs(self._actions - self._prev).mean(axis=1), 0.0)
+        self._prev[:] = self._actions
+        self._has_prev[:] = ~done
+        for i, info in enumerate(infos):
+            info["action_rate"] = float(change[i])
+        return obs, (reward - self.weight * change).astype(np.float32), done, infos
