@@ -1,6 +1,11 @@
-"""Train a PPO policy (stable-baselines3) to hover ``QuadCone-v0`` in one mode.
+"""Train a PPO policy (stable-baselines3) to hover ``QuadCone-v0`` or ``QuadCone-v1``.
 
-Hyperparameters come from ``train/hyperparams/<mode>.yml`` (rl-zoo3 style). By default the run is
+Hyperparameters come from an rl-zoo3-style YAML file (default ``train/hyperparams/<mode>.yml``): its
+top-level key is the env id (``--env`` picks one when the file has several), and its ``env_kwargs`` are
+the env's keyword arguments, as rl-zoo3 reads them. ``--mode M`` sets ``mode=M`` over the YAML's, and
+``--env-kwargs key=value ...`` sets any keyword over both (values are YAML: ``--env-kwargs
+failed_rotors=[1,3] gust_max=0.25``). The run's env id and keyword arguments are recorded in
+``training.json``. By default the run is
 short (``--timesteps 20000``) so that the whole loop (training, periodic evaluation, checkpoints,
 saving) finishes in a couple of minutes; ``--full-budget`` uses the YAML ``n_timesteps`` instead, the
 budget of the committed models under ``models/``.
@@ -52,6 +57,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import torch
 import yaml
@@ -61,27 +67,75 @@ from stable_baselines3.common.vec_env import VecEnv, VecMonitor, VecNormalize
 
 import quadcone_gym
 from quadcone_gym import _core, artifacts
-from quadcone_gym.sb3 import QuadConeSB3VecEnv
+from quadcone_gym.sb3 import ActionRatePenalty, QuadConeSB3VecEnv
 
 HERE = Path(__file__).resolve().parent
 MODES = tuple(_core.MODES)
-ENV_ID = "QuadCone-v0"
+ENV_IDS = ("QuadCone-v0", "QuadCone-v1")
 MAX_EPISODE_STEPS = _core.EPISODE_STEPS
 #: Reset seeds reserved for the reported evaluation (docs/EVALUATION protocol); never used here.
 RESERVED_SEEDS = range(1000, 1100)
 #: Keys of the YAML file that are not PPO constructor arguments.
-NON_PPO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "normalize_kwargs")
+NON_PPO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "normalize_kwargs", "env_kwargs",
+                "action_rate_penalty")
 #: Options that may accompany --resume: they concern this process, not the run.
 RESUME_OPTIONS = ("--resume", "--no-progress-bar", "--verbose", "--torch-threads", "--device")
 
 
-def load_hyperparams(path: Path) -> dict[str, Any]:
-    """The hyperparameters of ``QuadCone-v0`` in an rl-zoo3-style YAML file."""
+def load_entry(path: Path, env_id: str | None = None) -> tuple[str, dict[str, Any]]:
+    """The env id and its hyperparameters in an rl-zoo3-style YAML file: the entry ``env_id``, or the
+    file's only entry when ``env_id`` is None."""
     with open(path) as f:
         data = yaml.safe_load(f)
-    if ENV_ID not in data:
-        raise KeyError(f"{path} has no entry {ENV_ID!r}")
-    return dict(data[ENV_ID])
+    if not isinstance(data, dict) or not data:
+        raise ValueError(f"{path}: expected a mapping from env id to hyperparameters")
+    if env_id is None:
+        if len(data) != 1:
+            raise ValueError(f"{path} has entries {', '.join(map(str, data))}; choose one with --env")
+        env_id = str(next(iter(data)))
+    if env_id not in data:
+        raise ValueError(f"{path} has no entry {env_id!r} (it has {', '.join(map(str, data))})")
+    if env_id not in ENV_IDS:
+        raise ValueError(f"{path}: env id {env_id!r} is not one of {', '.join(ENV_IDS)}")
+    hp = dict(data[env_id])
+    env_kwargs = hp.get("env_kwargs") or {}
+    if not isinstance(env_kwargs, dict):
+        raise ValueError(f"{path}: env_kwargs must be a mapping, got {env_kwargs!r}")
+    hp["env_kwargs"] = dict(env_kwargs)
+    return env_id, hp
+
+
+def load_hyperparams(path: Path, env_id: str | None = None) -> dict[str, Any]:
+    """The hyperparameters of one entry of an rl-zoo3-style YAML file (`load_entry`)."""
+    return load_entry(path, env_id)[1]
+
+
+def parse_env_kwargs(items: list[str]) -> dict[str, Any]:
+    """``--env-kwargs key=value ...`` as a dict, each value read as YAML (numbers, lists, strings)."""
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise ValueError(f"expected key=value, got {item!r}")
+        out[key] = yaml.safe_load(value)
+    return out
+
+
+def env_settings(env_id: str, yaml_kwargs: dict[str, Any], mode: str | None,
+                 cli_kwargs: dict[str, Any]) -> dict[str, Any]:
+    """The env's keyword arguments: the YAML's, then ``--mode``, then ``--env-kwargs``; checked by
+    building one env, so that a bad keyword is reported before training starts."""
+    kwargs = dict(yaml_kwargs)
+    if mode is not None:
+        kwargs["mode"] = mode
+    kwargs.update(cli_kwargs)
+    QuadConeSB3VecEnv(1, max_episode_steps=MAX_EPISODE_STEPS, **spec_kwargs(env_id, kwargs))
+    return kwargs
+
+
+def spec_kwargs(env_id: str, env_kwargs: dict[str, Any]) -> dict[str, Any]:
+    """The keyword arguments of the registered ``env_id`` (its preset) with ``env_kwargs`` over them."""
+    return {**gym.spec(env_id).kwargs, **env_kwargs}
 
 
 def parse_policy_kwargs(value: Any) -> dict[str, Any]:
@@ -139,10 +193,15 @@ def segment_seed(seed: int, n_envs: int, segment: int) -> int:
     return first
 
 
-def make_vec_env(mode: str, n_envs: int, seed: int) -> VecMonitor:
-    """The native SB3 VecEnv of ``QuadCone-v0`` (sub-env i seeded ``seed + i``) inside a VecMonitor."""
-    venv = QuadConeSB3VecEnv(n_envs, mode=mode, max_episode_steps=MAX_EPISODE_STEPS)
+def make_vec_env(env_id: str, env_kwargs: dict[str, Any], n_envs: int, seed: int,
+                 action_rate_penalty: float = 0.0) -> VecMonitor:
+    """The native SB3 VecEnv of ``env_id`` with ``env_kwargs`` (sub-env i seeded ``seed + i``), with the
+    YAML's ``action_rate_penalty`` weight (`quadcone_gym.sb3.ActionRatePenalty`) when it is not 0, inside
+    a VecMonitor (whose returns then include the penalty)."""
+    venv: VecEnv = QuadConeSB3VecEnv(n_envs, max_episode_steps=MAX_EPISODE_STEPS, **spec_kwargs(env_id, env_kwargs))
     venv.seed(seed)
+    if action_rate_penalty:
+        venv = ActionRatePenalty(venv, action_rate_penalty)
     return VecMonitor(venv)
 
 
@@ -274,12 +333,18 @@ def restore_evaluations(callback: EvalCallback, log: Path, best: dict[str, Any] 
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
-        description="Train PPO (stable-baselines3) on QuadCone-v0 in one mode.",
+        description="Train PPO (stable-baselines3) on QuadCone-v0 or QuadCone-v1.",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
-    p.add_argument("--mode", choices=MODES, default="rotor_loss", help="environment mode")
+    p.add_argument("--mode", choices=MODES, default=None,
+                   help="environment mode, over the YAML's env_kwargs (default: the YAML's)")
     p.add_argument("--hyperparams", type=Path, default=None,
-                   help="rl-zoo3-style YAML file (default: train/hyperparams/<mode>.yml)")
+                   help="rl-zoo3-style YAML file (default: train/hyperparams/<mode>.yml, with --mode, else "
+                        "train/hyperparams/rotor_loss.yml)")
+    p.add_argument("--env", default=None, choices=ENV_IDS,
+                   help="env id: the YAML entry to use (default: the file's only entry)")
+    p.add_argument("--env-kwargs", nargs="+", default=[], metavar="KEY=VALUE",
+                   help="env keyword arguments over the YAML's env_kwargs and --mode (values are YAML)")
     p.add_argument("--timesteps", type=int, default=20_000,
                    help="environment steps to train (a short demo budget; see --full-budget)")
     p.add_argument("--full-budget", action="store_true",
@@ -387,8 +452,16 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--hyperparams: no such file {args.hyperparams}")
     torch.set_num_threads(args.torch_threads)
 
-    hp_path = args.hyperparams or HERE / "hyperparams" / f"{args.mode}.yml"
-    hp = load_hyperparams(hp_path)
+    hp_path = args.hyperparams or HERE / "hyperparams" / f"{args.mode or 'rotor_loss'}.yml"
+    try:
+        env_id, hp = load_entry(hp_path, args.env)
+    except (OSError, ValueError, yaml.YAMLError) as exc:
+        parser.error(f"--hyperparams: {exc}")
+    try:
+        env_kwargs = env_settings(env_id, hp["env_kwargs"], args.mode, parse_env_kwargs(args.env_kwargs))
+    except (TypeError, ValueError) as exc:
+        parser.error(f"--env-kwargs: {exc}")
+    mode = str(QuadConeSB3VecEnv(1, **spec_kwargs(env_id, env_kwargs))._core.mode)
     n_envs = int(args.n_envs or hp.get("n_envs", 8))
     total = int(hp["n_timesteps"]) if args.full_budget else int(args.timesteps)
     if total < 1:
@@ -428,7 +501,10 @@ def main(argv: list[str] | None = None) -> int:
     latest = prior_record.get("latest_save") if prior_record is not None else None
     segment = len(prior_record["segments"]) if prior_record is not None else 0
     seed = segment_seed(args.seed, n_envs, segment)
-    env: VecEnv = make_vec_env(args.mode, n_envs, seed)
+    penalty = hp.get("action_rate_penalty", 0.0)
+    if not isinstance(penalty, (int, float)) or isinstance(penalty, bool) or not 0 <= penalty < float("inf"):
+        parser.error(f"--hyperparams: action_rate_penalty must be a number >= 0, got {penalty!r}")
+    env: VecEnv = make_vec_env(env_id, env_kwargs, n_envs, seed, float(penalty))
     tb_log = args.tensorboard_log or None
     load_kw: dict[str, Any] = {"device": args.device, "tensorboard_log": tb_log, "verbose": args.verbose}
     try:
@@ -475,7 +551,9 @@ def main(argv: list[str] | None = None) -> int:
             "command": command,
             "argv": argv,
             "cwd": os.getcwd(),
-            "mode": args.mode,
+            "env_id": env_id,
+            "env_kwargs": env_kwargs,
+            "mode": mode,
             "timesteps": total,
             "start_timesteps": start_steps,
             "target_timesteps": start_steps + total,
@@ -511,11 +589,11 @@ def main(argv: list[str] | None = None) -> int:
                             "numpy": np.__version__})
     target = int(data["target_timesteps"])
 
-    saver = RunSaver(record, out, run_dir / "checkpoints", f"ppo_{args.mode}", int(data["start_timesteps"]),
+    saver = RunSaver(record, out, run_dir / "checkpoints", f"ppo_{mode}", int(data["start_timesteps"]),
                      args.checkpoint_freq, started)
     callbacks: list[BaseCallback] = [saver]
     if args.eval_freq > 0:
-        eval_env: VecEnv = make_vec_env(args.mode, 1, args.eval_seed)
+        eval_env: VecEnv = make_vec_env(env_id, env_kwargs, 1, args.eval_seed)
         if normalize:
             eval_env = VecNormalize(eval_env, training=False, norm_reward=False,
                                     gamma=float(ppo_kwargs.get("gamma", 0.99)))
@@ -538,21 +616,21 @@ def main(argv: list[str] | None = None) -> int:
     previous_handlers = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         return train_and_save(model, CallbackList(callbacks), saver, record, target, fresh=loaded is None,
-                              args=args)
+                              args=args, mode=mode)
     finally:
         for s, h in previous_handlers.items():
             signal.signal(s, h)
 
 
 def train_and_save(model: Any, callback: CallbackList, saver: RunSaver, record: RunRecord, target: int, *,
-                   fresh: bool, args: argparse.Namespace) -> int:
+                   fresh: bool, args: argparse.Namespace, mode: str) -> int:
     """Trains up to ``target`` steps and saves the result; a stop signal saves the state to resume from."""
     out = saver.out
     started = time.time()
     if model.num_timesteps < target:
         try:
             model.learn(total_timesteps=target - model.num_timesteps, callback=callback,
-                        progress_bar=not args.no_progress_bar, tb_log_name=f"ppo_{args.mode}",
+                        progress_bar=not args.no_progress_bar, tb_log_name=f"ppo_{mode}",
                         reset_num_timesteps=fresh)
         except KeyboardInterrupt:  # a second Ctrl-C: stop now, keep the latest save
             record.segment.update(status="stopped", wall_time_s=round(time.time() - saver.started, 1))

@@ -2,6 +2,8 @@
 # n_timesteps is the full budget used for the committed model; train.py runs --timesteps (default
 # 20000) unless --full-budget is given.
 QuadCone-v0:
+  env_kwargs:
+    mode: fault_injection
   n_envs: 16
   n_timesteps: 5000000
   policy: MlpPolicy

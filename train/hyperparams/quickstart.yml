@@ -3,6 +3,8 @@
 # measures the env steps and training time to success >= 90 % (median 122880 steps on its three training
 # seeds, at most 131072); n_timesteps adds about 20 % to the slowest of them.
 QuadCone-v0:
+  env_kwargs:
+    mode: rotor_loss
   n_envs: 64
   n_timesteps: 160000
   policy: MlpPolicy
