@@ -1,0 +1,126 @@
+"""Training reliability: one configuration trained with several training seeds, each policy measured by the
+protocol at QuadCone-v1's defaults, one row per fault pattern.
+
+Each seed is trained by ``train/train.py --hyperparams HP --full-budget --seed S`` (``--timesteps N`` for a
+reduced budget) into ``<runs>/seed_<S>``, unless that directory already holds a finished run, and is then
+measured by ``train/evaluate.py --suite --conditions defaults --sweeps none --controllers robust``. The
+table gives each seed's success per fault pattern, the median and the worst seed, and names the seed of
+the committed policy: its seed (from ``--committed``'s ``training.json``) is not trained again, its own
+run is measured. Runs one after another: nothing else should run meanwhile when the wall times are to be
+quoted.
+
+Example::
+
+    python train/seeds.py --seeds 0 100 200 --doc docs/robust_policy.md
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+
+
+def train_seed(hp: Path, seed: int, out: Path, timesteps: int | None, torch_threads: int) -> dict[str, Any]:
+    record = out / "training.json"
+    if record.is_file() and json.loads(record.read_text()).get("status") == "finished":
+        return dict(json.loads(record.read_text()))
+    budget = ["--timesteps", str(timesteps)] if timesteps else ["--full-budget"]
+    cmd = [sys.executable, str(HERE / "train.py"), "--hyperparams", str(hp), *budget, "--seed", str(seed),
+           "--out", str(out), "--tensorboard-log", "", "--eval-freq", "0", "--no-progress-bar",
+           "--torch-threads", str(torch_threads)]
+    print("+", " ".join(shlex.quote(c) for c in cmd), flush=True)
+    subprocess.run(cmd, check=True)
+    return dict(json.loads(record.read_text()))
+
+
+def measure(model: Path, out: Path, episodes: int) -> dict[str, Any]:
+    cmd = [sys.executable, str(HERE / "evaluate.py"), "--suite", "--controllers", "robust", "--model",
+           f"robust={model}", "--conditions", "defaults", "--sweeps", "none", "--episodes", str(episodes),
+           "--out", str(out)]
+    print("+", " ".join(shlex.quote(c) for c in cmd), flush=True)
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+    return dict(json.loads((out / "results.json").read_text()))
+
+
+def table(runs: list[dict[str, Any]], committed: int | None) -> str:
+    patterns = [r["pattern"] for r in runs[0]["result"]["rows"]]
+    head = [f"seed {r['seed']}" + (" (committed)" if r["seed"] == committed else "") for r in runs]
+    lines = ["| pattern | " + " | ".join(head) + " | median | worst |", "|---|" + "---|" * (len(runs) + 2)]
+    for p in patterns:
+        rates = [next(x["success_rate"] for x in r["result"]["rows"] if x["pattern"] == p) for r in runs]
+        lines.append(f"| {p} | " + " | ".join(f"{100 * x:.0f} %" for x in rates)
+                     + f" | {100 * float(np.median(rates)):.0f} % | {100 * min(rates):.0f} % |")
+    cells = [f"{r['training']['num_timesteps_model']}, {r['training']['wall_time_s'] / 60:.1f} min" for r in runs]
+    lines.append("| **steps, training wall time** | " + " | ".join(cells) + " | | |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    ap.add_argument("--hyperparams", type=Path, default=HERE / "hyperparams" / "robust.yml")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 100, 200],
+                    help="training seeds (sub-env i of seed S is reset with S + i: keep them 32 or more apart)")
+    ap.add_argument("--timesteps", type=int, default=None,
+                    help="a reduced budget for the seeds trained here (default: the YAML's); the committed "
+                         "policy's seed keeps its own run")
+    ap.add_argument("--runs", type=Path, default=Path("runs/seeds"), help="where the runs are trained")
+    ap.add_argument("--committed", type=Path, default=Path("models/robust"),
+                    help="the committed policy's directory: its run is used for its seed instead of training it")
+    ap.add_argument("--episodes", type=int, default=100)
+    ap.add_argument("--torch-threads", type=int, default=2)
+    ap.add_argument("--out", type=Path, default=Path("docs/robust_policy/seeds.md"))
+    ap.add_argument("--doc", type=Path, default=None,
+                    help="refill this Markdown file's block quoting --out (e.g. docs/robust_policy.md)")
+    args = ap.parse_args(argv)
+    committed_record = args.committed / "training.json"
+    committed = None
+    if committed_record.is_file():
+        rec = json.loads(committed_record.read_text())
+        if Path(rec.get("hyperparams_file", "")).name == args.hyperparams.name:
+            committed = int(rec["seed"])
+    runs = []
+    for seed in args.seeds:
+        if seed == committed:
+            model_dir = args.committed
+            training = json.loads(committed_record.read_text())
+        else:
+            model_dir = args.runs / f"seed_{seed}"
+            training = train_seed(args.hyperparams, seed, model_dir, args.timesteps, args.torch_threads)
+        result = measure(model_dir / "model.zip", args.runs / f"eval_{seed}", args.episodes)
+        runs.append({"seed": seed, "model": str(model_dir), "training": training, "result": result})
+    command = " ".join(shlex.quote(a) for a in ["python", *sys.argv])
+    budget = (f"{args.timesteps} steps for the seeds other than the committed one" if args.timesteps
+              else "the YAML's full budget")
+    hp = args.hyperparams.resolve()
+    text = (f"`{command}`: `{hp.relative_to(ROOT) if hp.is_relative_to(ROOT) else hp}`"
+            f", {budget}, success at QuadCone-v1's defaults on reset seeds 1000-{999 + args.episodes} per "
+            "fault pattern (docs/EVALUATION.md).\n\n" + table(runs, committed))
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(text)
+    (args.out.with_suffix(".json")).write_text(json.dumps(
+        [{"seed": r["seed"], "model": r["model"], "training_command": r["training"].get("command"),
+          "wall_time_s": r["training"].get("wall_time_s"),
+          "success": {x["pattern"]: x["success_rate"] for x in r["result"]["rows"]}} for r in runs], indent=1))
+    if args.doc is not None:
+        sys.path.insert(0, str(ROOT / "bench"))
+        from quote import refill
+
+        out = args.out.resolve()
+        refill(args.doc, str(out.relative_to(ROOT) if out.is_relative_to(ROOT) else out), text)
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
