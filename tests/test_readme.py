@@ -40,3 +40,17 @@ def test_readme_quotes_the_time_to_a_policy() -> None:
     generated = (README.parent / source).read_text(encoding="utf-8").strip("\n")
     assert block.group(1) == generated, \
         f"README's copy of {source} is stale: rerun python bench/time_to_policy.py --readme"
+
+
+@pytest.mark.parametrize(("doc", "source", "script"), [
+    ("README.md", "docs/robust_policy/summary.md", "train/evaluate.py --suite --readme"),
+    ("docs/robust_policy.md", "docs/robust_policy/summary.md", "train/evaluate.py --suite --readme"),
+    ("docs/robust_policy.md", "docs/robust_policy/targets.md", "train/evaluate.py --suite --readme"),
+    ("docs/robust_policy.md", "docs/robust_policy/seeds.md", "train/seeds.py --doc docs/robust_policy.md"),
+])
+def test_docs_quote_the_robustness_report(doc: str, source: str, script: str) -> None:
+    text = (README.parent / doc).read_text(encoding="utf-8")
+    block = re.search(rf"<!-- begin {re.escape(source)} -->\n(.*?)\n<!-- end {re.escape(source)} -->", text, re.S)
+    assert block, f"{doc} has no block quoting {source}"
+    generated = (README.parent / source).read_text(encoding="utf-8").strip("\n")
+    assert block.group(1) == generated, f"{doc}'s copy of {source} is stale: rerun python {script}"

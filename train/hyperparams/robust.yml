@@ -1,0 +1,25 @@
+# PPO hyperparameters of the robust policy models/robust (rl-zoo3 style): QuadCone-v1 with its defaults
+# (every fault pattern, at the start or mid-flight; motor lag, sensor noise, model randomisation, gusts),
+# one policy for all of them. action_rate_penalty (train.py) subtracts weight * mean |a(t) - a(t-1)| from
+# the reward during training, so that the motor commands do not switch from step to step. n_timesteps: 3M,
+# chosen on development reset seeds (20000-20019, never the protocol's 1000-1099) among the checkpoints of an
+# 8M run: past 3M the policy tolerates less lag (docs/robust_policy.md, "Choice of the budget").
+QuadCone-v1:
+  env_kwargs:
+    mode: fault_injection
+  action_rate_penalty: 0.5
+  n_envs: 32
+  n_timesteps: 3000000
+  policy: MlpPolicy
+  n_steps: 512
+  batch_size: 4096
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: 3.0e-4
+  ent_coef: 0.0
+  clip_range: 0.2
+  n_epochs: 10
+  max_grad_norm: 0.5
+  vf_coef: 0.5
+  normalize: true
+  policy_kwargs: "dict(log_std_init=-1.0, net_arch=dict(pi=[256, 256], vf=[256, 256]), activation_fn=nn.Tanh)"
