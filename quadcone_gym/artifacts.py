@@ -227,6 +227,14 @@ class StatisticsMismatchError(ValueError):
     """The statistics beside a policy are not the ones it was saved with."""
 
 
+class UnreadableArtifactError(ValueError):
+    """A policy or statistics file exists but cannot be read (truncated, corrupt, or not such a file)."""
+
+    def __init__(self, path: Path, what: str, cause: BaseException) -> None:
+        super().__init__(f"{path} is not a readable {what} ({type(cause).__name__}: {cause})")
+        self.path = path
+
+
 @dataclass
 class Artifact:
     """A loaded policy and the statistics that normalise its observations (None: raw observations)."""
@@ -300,8 +308,14 @@ def load(model_path: str | os.PathLike[str], venv: Any, *, normalization: bool =
 
     algo = PPO if algorithm is None else algorithm
     path = Path(model_path)
-    data, _, _ = load_from_zip_file(path, device=device, custom_objects=custom_objects)
-    assert data is not None, f"{path} holds no model data"
+    try:
+        data, _, _ = load_from_zip_file(path, device=device, custom_objects=custom_objects)
+    except FileNotFoundError:
+        raise
+    except Exception as exc:  # zipfile, pickle and torch errors of a truncated or foreign file
+        raise UnreadableArtifactError(path, "stable-baselines3 policy file", exc) from exc
+    if data is None or "observation_space" not in data or "action_space" not in data:
+        raise UnreadableArtifactError(path, "stable-baselines3 policy file", KeyError("data"))
     check_spaces(path, data["observation_space"], data["action_space"], venv.observation_space,
                  venv.action_space)
     env = venv
@@ -317,9 +331,13 @@ def load(model_path: str | os.PathLike[str], venv: Any, *, normalization: bool =
             raise StatisticsMismatchError(
                 f"{stats} is not the statistics file {path} was saved with (its SHA-256 differs from the one "
                 f"recorded in the policy file); a policy must be used with its own statistics")
-        vn = pickle.loads(raw)  # as VecNormalize.load reads it
+        try:
+            vn = pickle.loads(raw)  # as VecNormalize.load reads it
+        except Exception as exc:
+            raise UnreadableArtifactError(stats, "VecNormalize statistics file", exc) from exc
         if not isinstance(vn, VecNormalize):
-            raise TypeError(f"{stats} holds a {type(vn).__name__}, not VecNormalize statistics")
+            raise UnreadableArtifactError(stats, "VecNormalize statistics file",
+                                          TypeError(f"it holds a {type(vn).__name__}"))
         if vn.observation_space != venv.observation_space:
             raise SpaceMismatchError(
                 f"{stats}: the statistics are of observations with {_describe(vn.observation_space)}, the "

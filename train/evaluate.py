@@ -66,7 +66,7 @@ import sys
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import gymnasium as gym
 import numpy as np
@@ -639,13 +639,14 @@ def run_suite(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     policies: dict[str, Policy] = {}
     for c in controllers:
         if c in models and not models[c].is_file():
-            parser.error(f"--model: no trained policy for {c} at {models[c]}")
+            file_error(parser, f"--model: no trained policy for {c} at {models[c]}")
         try:
             policies[c] = suite_policy(c, models, not args.no_normalization)
         except artifacts.MissingStatisticsError as exc:
-            parser.error(f"--model: {exc}; pass --no-normalization to evaluate it on raw observations")
-        except (artifacts.SpaceMismatchError, artifacts.StatisticsMismatchError) as exc:
-            parser.error(f"--model: {exc}")
+            file_error(parser, f"--model: {exc}; pass --no-normalization to evaluate it on raw observations")
+        except (artifacts.SpaceMismatchError, artifacts.StatisticsMismatchError,
+                artifacts.UnreadableArtifactError) as exc:
+            file_error(parser, f"--model: {exc}")
     if args.first_seed != FIRST_SEED and FIRST_SEED - args.episodes < args.first_seed < FIRST_SEED + N_EPISODES:
         parser.error(f"--first-seed: development seeds {args.first_seed}.. must not overlap the protocol's "
                      f"{FIRST_SEED}-{FIRST_SEED + N_EPISODES - 1}")
@@ -871,6 +872,12 @@ def parse_model_overrides(items: list[str]) -> dict[str, Path]:
     return out
 
 
+def file_error(parser: argparse.ArgumentParser, message: str) -> NoReturn:
+    """A usage error about a file (missing, unreadable, not the policy's own statistics): one line naming
+    it, without the usage text."""
+    parser.exit(2, f"{parser.prog}: error: {message}\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         description="Evaluate hover controllers on QuadCone-v0 by EVALUATION.md (seeds 1000, 1001, ...).",
@@ -943,13 +950,14 @@ def main(argv: list[str] | None = None) -> int:
             path = overrides.get(mode, args.models_dir / mode / "model.zip")
             which = "--model" if mode in overrides else "--models-dir"
             if not path.is_file():
-                parser.error(f"{which}: no trained policy for {mode} at {path}")
+                file_error(parser, f"{which}: no trained policy for {mode} at {path}")
             try:
                 policies[mode] = PPOPolicy(path, normalization=not args.no_normalization)
             except artifacts.MissingStatisticsError as exc:
-                parser.error(f"{which}: {exc}; pass --no-normalization to evaluate it on raw observations")
-            except (artifacts.SpaceMismatchError, artifacts.StatisticsMismatchError) as exc:
-                parser.error(f"{which}: {exc}")
+                file_error(parser, f"{which}: {exc}; pass --no-normalization to evaluate it on raw observations")
+            except (artifacts.SpaceMismatchError, artifacts.StatisticsMismatchError,
+                    artifacts.UnreadableArtifactError) as exc:
+                file_error(parser, f"{which}: {exc}")
     seeds = list(range(FIRST_SEED, FIRST_SEED + args.episodes))
     trace_seeds = tuple(seeds[: args.plot_episodes])
     command = " ".join(shlex.quote(a) for a in ["python", *sys.argv])

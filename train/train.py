@@ -55,7 +55,7 @@ import signal
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import gymnasium as gym
 import numpy as np
@@ -331,6 +331,12 @@ def restore_evaluations(callback: EvalCallback, log: Path, best: dict[str, Any] 
     callback.evaluations_length = [[int(n) for n in row] for row in lengths]
 
 
+def file_error(parser: argparse.ArgumentParser, message: str) -> NoReturn:
+    """A usage error about a file (missing, unreadable, not the policy's own statistics): one line naming
+    it, without the usage text."""
+    parser.exit(2, f"{parser.prog}: error: {message}\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         description="Train PPO (stable-baselines3) on QuadCone-v0 or QuadCone-v1.",
@@ -445,7 +451,7 @@ def main(argv: list[str] | None = None) -> int:
             parser.error(f"--{name.replace('_', '-')} must be >= 0 (0 disables it), got {value}")
     resuming_a_save = prior_record is not None and prior_record.get("latest_save") is not None
     if args.init_model is not None and not args.init_model.is_file() and not resuming_a_save:
-        parser.error(f"--init-model: no such model file {args.init_model}")
+        file_error(parser, f"--init-model: no such model file {args.init_model}")
     if args.fresh_statistics and args.init_model is None:
         parser.error("--fresh-statistics only applies to --init-model")
     if args.hyperparams is not None and not args.hyperparams.is_file():
@@ -525,9 +531,10 @@ def main(argv: list[str] | None = None) -> int:
     except artifacts.MissingStatisticsError as exc:
         hint = ("pass --fresh-statistics to fine-tune it with new statistics" if latest is None
                 else "the save is incomplete")
-        parser.error(f"{exc}; {hint}")
-    except (artifacts.SpaceMismatchError, artifacts.StatisticsMismatchError) as exc:
-        parser.error(str(exc))
+        file_error(parser, f"{exc}; {hint}")
+    except (artifacts.SpaceMismatchError, artifacts.StatisticsMismatchError,
+            artifacts.UnreadableArtifactError) as exc:
+        file_error(parser, str(exc))
     if loaded is not None:
         model = loaded.model
         model.set_random_seed(seed)
