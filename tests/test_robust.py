@@ -159,6 +159,21 @@ def test_every_hyperparameter_file_names_its_mode() -> None:
         assert "mode" in hp["env_kwargs"], path.name
 
 
+def test_vec_env_wrappers_are_read_as_rl_zoo3_reads_them() -> None:
+    train = load_module("train")
+    ((cls, kwargs),) = train.vec_env_wrappers([{"quadcone_gym.sb3.ActionRatePenalty": {"weight": 0.5}}])
+    assert cls is ActionRatePenalty and kwargs == {"weight": 0.5}
+    assert train.vec_env_wrappers("quadcone_gym.sb3.ActionRatePenalty") == [(ActionRatePenalty, {})]
+    assert train.vec_env_wrappers(None) == []
+    for bad, needle in (("quadcone_gym.sb3.QuadConeSB3VecEnv", "not a stable-baselines3 VecEnvWrapper"),
+                        ("nowhere.Wrapper", "cannot import"), ([{"a.B": {}, "c.D": {}}], "one class name")):
+        with pytest.raises(ValueError, match=needle):
+            train.vec_env_wrappers(bad)
+    venv = train.make_vec_env("QuadCone-v1", {}, 2, 0, train.vec_env_wrappers(
+        [{"quadcone_gym.sb3.ActionRatePenalty": {"weight": 0.25}}])).venv
+    assert isinstance(venv, ActionRatePenalty) and venv.weight == 0.25
+
+
 def test_bad_env_kwargs_are_usage_errors(tmp_path: Path) -> None:
     for extra, needle in ((["--env-kwargs", "gust_max=-1"], "gust_max"), (["--env-kwargs", "nonsense=1"], "nonsense"),
                           (["--env-kwargs", "gust_max"], "key=value")):
@@ -185,7 +200,7 @@ def test_v1_training_with_yaml_env_kwargs_then_the_suite_smoke(tmp_path: Path) -
     record = json.loads((out / "training.json").read_text())
     assert record["env_id"] == "QuadCone-v1"
     assert record["env_kwargs"]["gust_max"] == 0.25 and record["env_kwargs"]["fault_at_start_probability"] == 1.0
-    assert record["hyperparams"]["action_rate_penalty"] > 0
+    assert "quadcone_gym.sb3.ActionRatePenalty" in record["hyperparams"]["vec_env_wrapper"]
     res = tmp_path / "suite"
     subprocess.run(
         [sys.executable, "train/evaluate.py", "--suite", "--controllers", "robust", "open_loop", "--model",

@@ -47,6 +47,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import importlib
 import json
 import os
 import platform
@@ -63,11 +64,11 @@ import torch
 import yaml
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalCallback
-from stable_baselines3.common.vec_env import VecEnv, VecMonitor, VecNormalize
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecMonitor, VecNormalize
 
 import quadcone_gym
 from quadcone_gym import _core, artifacts
-from quadcone_gym.sb3 import ActionRatePenalty, QuadConeSB3VecEnv
+from quadcone_gym.sb3 import QuadConeSB3VecEnv
 
 HERE = Path(__file__).resolve().parent
 MODES = tuple(_core.MODES)
@@ -77,7 +78,7 @@ MAX_EPISODE_STEPS = _core.EPISODE_STEPS
 RESERVED_SEEDS = range(1000, 1100)
 #: Keys of the YAML file that are not PPO constructor arguments.
 NON_PPO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "normalize_kwargs", "env_kwargs",
-                "action_rate_penalty")
+                "vec_env_wrapper")
 #: Options that may accompany --resume: they concern this process, not the run.
 RESUME_OPTIONS = ("--resume", "--no-progress-bar", "--verbose", "--torch-threads", "--device")
 
@@ -193,15 +194,40 @@ def segment_seed(seed: int, n_envs: int, segment: int) -> int:
     return first
 
 
+def vec_env_wrappers(value: Any) -> list[tuple[type, dict[str, Any]]]:
+    """rl-zoo3's ``vec_env_wrapper``: a class name, or a list of class names and one-key mappings from a
+    class name to its keyword arguments, e.g. ``[{quadcone_gym.sb3.ActionRatePenalty: {weight: 0.5}}]``;
+    each must name a stable-baselines3 VecEnvWrapper."""
+    if value is None:
+        return []
+    out = []
+    for item in value if isinstance(value, list) else [value]:
+        if isinstance(item, dict):
+            if len(item) != 1:
+                raise ValueError(f"vec_env_wrapper: expected one class name per entry, got {item!r}")
+            name, kwargs = next(iter(item.items()))
+        else:
+            name, kwargs = item, {}
+        module, _, attr = str(name).rpartition(".")
+        try:
+            cls = getattr(importlib.import_module(module), attr) if module else None
+        except ImportError as exc:
+            raise ValueError(f"vec_env_wrapper: cannot import {name!r} ({exc})") from exc
+        if not (isinstance(cls, type) and issubclass(cls, VecEnvWrapper)):
+            raise ValueError(f"vec_env_wrapper: {name!r} is not a stable-baselines3 VecEnvWrapper class")
+        out.append((cls, dict(kwargs or {})))
+    return out
+
+
 def make_vec_env(env_id: str, env_kwargs: dict[str, Any], n_envs: int, seed: int,
-                 action_rate_penalty: float = 0.0) -> VecMonitor:
-    """The native SB3 VecEnv of ``env_id`` with ``env_kwargs`` (sub-env i seeded ``seed + i``), with the
-    YAML's ``action_rate_penalty`` weight (`quadcone_gym.sb3.ActionRatePenalty`) when it is not 0, inside
-    a VecMonitor (whose returns then include the penalty)."""
+                 wrappers: list[tuple[type, dict[str, Any]]] | None = None) -> VecMonitor:
+    """The native SB3 VecEnv of ``env_id`` with ``env_kwargs`` (sub-env i seeded ``seed + i``), wrapped in
+    the YAML's ``vec_env_wrapper`` classes in order (e.g. `quadcone_gym.sb3.ActionRatePenalty`), inside a
+    VecMonitor (whose returns then include what the wrappers add)."""
     venv: VecEnv = QuadConeSB3VecEnv(n_envs, max_episode_steps=MAX_EPISODE_STEPS, **spec_kwargs(env_id, env_kwargs))
     venv.seed(seed)
-    if action_rate_penalty:
-        venv = ActionRatePenalty(venv, action_rate_penalty)
+    for cls, kwargs in wrappers or []:
+        venv = cls(venv, **kwargs)
     return VecMonitor(venv)
 
 
@@ -507,10 +533,11 @@ def main(argv: list[str] | None = None) -> int:
     latest = prior_record.get("latest_save") if prior_record is not None else None
     segment = len(prior_record["segments"]) if prior_record is not None else 0
     seed = segment_seed(args.seed, n_envs, segment)
-    penalty = hp.get("action_rate_penalty", 0.0)
-    if not isinstance(penalty, (int, float)) or isinstance(penalty, bool) or not 0 <= penalty < float("inf"):
-        parser.error(f"--hyperparams: action_rate_penalty must be a number >= 0, got {penalty!r}")
-    env: VecEnv = make_vec_env(env_id, env_kwargs, n_envs, seed, float(penalty))
+    try:
+        wrappers = vec_env_wrappers(hp.get("vec_env_wrapper"))
+        env: VecEnv = make_vec_env(env_id, env_kwargs, n_envs, seed, wrappers)
+    except (TypeError, ValueError) as exc:
+        parser.error(f"--hyperparams: {exc}")
     tb_log = args.tensorboard_log or None
     load_kw: dict[str, Any] = {"device": args.device, "tensorboard_log": tb_log, "verbose": args.verbose}
     try:

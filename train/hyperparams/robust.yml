@@ -1,13 +1,16 @@
 # PPO hyperparameters of the robust policy models/robust (rl-zoo3 style): QuadCone-v1 with its defaults
 # (every fault pattern, at the start or mid-flight; motor lag, sensor noise, model randomisation, gusts),
-# one policy for all of them. action_rate_penalty (train.py) subtracts weight * mean |a(t) - a(t-1)| from
-# the reward during training, so that the motor commands do not switch from step to step. n_timesteps: 3M,
+# one policy for all of them. The vec_env_wrapper (read by train.py and by rl-zoo3) subtracts
+# weight * mean |a(t) - a(t-1)| from the training reward, so that the motor commands do not switch from step
+# to step. n_timesteps: 3M,
 # chosen on development reset seeds (20000-20019, never the protocol's 1000-1099) among the checkpoints of an
 # 8M run: past 3M the policy tolerates less lag (docs/robust_policy.md, "Choice of the budget").
 QuadCone-v1:
   env_kwargs:
     mode: fault_injection
-  action_rate_penalty: 0.5
+  vec_env_wrapper:
+    - quadcone_gym.sb3.ActionRatePenalty:
+        weight: 0.5
   n_envs: 32
   n_timesteps: 3000000
   policy: MlpPolicy
