@@ -20,26 +20,25 @@ def test_readme_python_examples_run() -> None:
     assert namespace["info"]["applied_rates"][4:].tolist() == [0.0] * 4
 
 
-@pytest.mark.parametrize("doc", ["README.md", "docs/benchmarks.md"])
-@pytest.mark.parametrize("source", ["bench/results.md", "bench/criterion.md"])
-def test_docs_quote_the_committed_benchmark_tables(doc: str, source: str) -> None:
-    # bench/bench.py and bench/criterion_table.py refill these blocks; a hand edit or a stale copy fails.
+def assert_quotes(doc: str, source: str, rerun: str) -> None:
+    """``doc``'s block quoting ``source`` holds exactly the committed ``source``; ``rerun`` says how to refresh it."""
     text = (README.parent / doc).read_text(encoding="utf-8")
     block = re.search(rf"<!-- begin {re.escape(source)} -->\n(.*?)\n<!-- end {re.escape(source)} -->", text, re.S)
     assert block, f"{doc} has no block quoting {source}"
     generated = (README.parent / source).read_text(encoding="utf-8").strip("\n")
-    assert block.group(1) == generated, f"{doc}'s copy of {source} is stale: rerun the script that writes it"
+    assert block.group(1) == generated, f"{doc}'s copy of {source} is stale: {rerun}"
+
+
+@pytest.mark.parametrize("doc", ["README.md", "docs/benchmarks.md"])
+@pytest.mark.parametrize("source", ["bench/results.md", "bench/criterion.md"])
+def test_docs_quote_the_committed_benchmark_tables(doc: str, source: str) -> None:
+    # bench/bench.py and bench/criterion_table.py refill these blocks; a hand edit or a stale copy fails.
+    assert_quotes(doc, source, "rerun the script that writes it")
 
 
 def test_readme_quotes_the_time_to_a_policy() -> None:
     # bench/time_to_policy.py --readme refills this block.
-    text = README.read_text(encoding="utf-8")
-    source = "bench/time_to_policy.md"
-    block = re.search(rf"<!-- begin {re.escape(source)} -->\n(.*?)\n<!-- end {re.escape(source)} -->", text, re.S)
-    assert block, f"README has no block quoting {source}"
-    generated = (README.parent / source).read_text(encoding="utf-8").strip("\n")
-    assert block.group(1) == generated, \
-        f"README's copy of {source} is stale: rerun python bench/time_to_policy.py --readme"
+    assert_quotes("README.md", "bench/time_to_policy.md", "rerun python bench/time_to_policy.py --readme")
 
 
 @pytest.mark.parametrize(("doc", "source", "script"), [
@@ -49,8 +48,4 @@ def test_readme_quotes_the_time_to_a_policy() -> None:
     ("docs/robust_policy.md", "docs/robust_policy/seeds.md", "train/seeds.py --doc docs/robust_policy.md"),
 ])
 def test_docs_quote_the_robustness_report(doc: str, source: str, script: str) -> None:
-    text = (README.parent / doc).read_text(encoding="utf-8")
-    block = re.search(rf"<!-- begin {re.escape(source)} -->\n(.*?)\n<!-- end {re.escape(source)} -->", text, re.S)
-    assert block, f"{doc} has no block quoting {source}"
-    generated = (README.parent / source).read_text(encoding="utf-8").strip("\n")
-    assert block.group(1) == generated, f"{doc}'s copy of {source} is stale: rerun python {script}"
+    assert_quotes(doc, source, f"rerun python {script}")

@@ -137,8 +137,9 @@ def test_env_kwargs_come_from_the_yaml_then_mode_then_the_cli(tmp_path: Path) ->
     hp.write_text("QuadCone-v1:\n  env_kwargs:\n    failed_rotors: [1, 3]\n    gust_max: 0.2\n  n_timesteps: 10\n")
     env_id, entry = train.load_entry(hp)
     assert env_id == "QuadCone-v1" and entry["env_kwargs"] == {"failed_rotors": [1, 3], "gust_max": 0.2}
-    kwargs = train.env_settings(env_id, entry["env_kwargs"], "rotor_loss",
-                                train.parse_env_kwargs(["gust_max=0.3", "stuck_cones=[2]"]))
+    kwargs, mode = train.env_settings(env_id, entry["env_kwargs"], "rotor_loss",
+                                      train.parse_env_kwargs(["gust_max=0.3", "stuck_cones=[2]"]))
+    assert mode == "rotor_loss"
     assert kwargs == {"failed_rotors": [1, 3], "gust_max": 0.3, "mode": "rotor_loss", "stuck_cones": [2]}
     venv = train.make_vec_env(env_id, kwargs, 2, 0).venv
     cfg = venv._core.config()

@@ -553,7 +553,8 @@ SUITE_MODELS = {"robust": Path("models/robust/model.zip"), "v0_rotor_loss": Path
 #: Keyword arguments a controller needs beside the row's: the v0 policy reads v0's observation layout.
 CONTROLLER_KWARGS: dict[str, dict[str, Any]] = {"v0_rotor_loss": {"observation": "v0"}}
 #: Sweeps of one realism part over v1's defaults (every other part as in v1), to find where a policy
-#: breaks: (keyword arguments at a value, values, unit of the values).
+#: breaks: the values of each part (`sweep_kwargs` turns one into keyword arguments, `SWEEP_UNITS` names
+#: their unit).
 SWEEP_VALUES: dict[str, tuple[float, ...]] = {
     "lag": (0.05, 0.075, 0.1, 0.15, 0.2, 0.3),
     "noise": (1.0, 1.5, 2.0, 3.0, 5.0, 8.0),

@@ -32,8 +32,8 @@ ROOT = HERE.parent
 
 def train_seed(hp: Path, seed: int, out: Path, timesteps: int | None, torch_threads: int) -> dict[str, Any]:
     record = out / "training.json"
-    if record.is_file() and json.loads(record.read_text()).get("status") == "finished":
-        return dict(json.loads(record.read_text()))
+    if record.is_file() and (done := json.loads(record.read_text())).get("status") == "finished":
+        return dict(done)
     budget = ["--timesteps", str(timesteps)] if timesteps else ["--full-budget"]
     cmd = [sys.executable, str(HERE / "train.py"), "--hyperparams", str(hp), *budget, "--seed", str(seed),
            "--out", str(out), "--tensorboard-log", "", "--eval-freq", "0", "--no-progress-bar",

@@ -123,15 +123,15 @@ def parse_env_kwargs(items: list[str]) -> dict[str, Any]:
 
 
 def env_settings(env_id: str, yaml_kwargs: dict[str, Any], mode: str | None,
-                 cli_kwargs: dict[str, Any]) -> dict[str, Any]:
-    """The env's keyword arguments: the YAML's, then ``--mode``, then ``--env-kwargs``; checked by
-    building one env, so that a bad keyword is reported before training starts."""
+                 cli_kwargs: dict[str, Any]) -> tuple[dict[str, Any], str]:
+    """The env's keyword arguments (the YAML's, then ``--mode``, then ``--env-kwargs``) and the mode they
+    give; checked by building one env, so that a bad keyword is reported before training starts."""
     kwargs = dict(yaml_kwargs)
     if mode is not None:
         kwargs["mode"] = mode
     kwargs.update(cli_kwargs)
-    QuadConeSB3VecEnv(1, max_episode_steps=MAX_EPISODE_STEPS, **spec_kwargs(env_id, kwargs))
-    return kwargs
+    env = QuadConeSB3VecEnv(1, max_episode_steps=MAX_EPISODE_STEPS, **spec_kwargs(env_id, kwargs))
+    return kwargs, str(env._core.mode)
 
 
 def spec_kwargs(env_id: str, env_kwargs: dict[str, Any]) -> dict[str, Any]:
@@ -490,10 +490,9 @@ def main(argv: list[str] | None = None) -> int:
     except (OSError, ValueError, yaml.YAMLError) as exc:
         parser.error(f"--hyperparams: {exc}")
     try:
-        env_kwargs = env_settings(env_id, hp["env_kwargs"], args.mode, parse_env_kwargs(args.env_kwargs))
+        env_kwargs, mode = env_settings(env_id, hp["env_kwargs"], args.mode, parse_env_kwargs(args.env_kwargs))
     except (TypeError, ValueError) as exc:
         parser.error(f"--env-kwargs: {exc}")
-    mode = str(QuadConeSB3VecEnv(1, **spec_kwargs(env_id, env_kwargs))._core.mode)
     n_envs = int(args.n_envs or hp.get("n_envs", 8))
     total = int(hp["n_timesteps"]) if args.full_budget else int(args.timesteps)
     if total < 1:
