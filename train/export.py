@@ -1,0 +1,310 @@
+"""Export a trained PPO policy to ONNX, for inference without Python's training stack (on a flight computer, in
+C++, in a browser).
+
+The file computes the policy's deterministic action from a raw observation, with everything that sits between
+them in the project folded in:
+
+    action = clip(actor(clip((obs - mean) / sqrt(var + eps), -clip_obs, clip_obs)), -1, 1)
+
+- ``obs``: input, float32, shape ``(batch, n_obs)``, the env's raw observation (35 entries on QuadCone-v0, 38 on
+  QuadCone-v1; the layout is in the file's metadata and in ``help(quadcone_gym.QuadConeEnv)``);
+- the VecNormalize observation statistics saved with the policy (``quadcone_gym.artifacts.stats_path``), unless
+  ``--no-normalization``;
+- ``actor``: the policy network and its action head (the mean of SB3's Gaussian, its deterministic action);
+- ``action``: output, float32, shape ``(batch, 8)``, in [-1, 1]: what ``env.step`` takes. The env maps it to the
+  eight motor rates (cone motors of arms 1-4, then rotor motors) and clips them into eq. 37's admissible
+  region; ``docs/onnx.md`` gives the mapping for a vehicle's own firmware.
+
+The exporter is torch's (``torch.onnx.export``); after writing the file, the script checks it with onnxruntime
+against stable-baselines3's ``predict`` on observations of real episodes (the policy flying its own env from
+protocol reset seeds) and prints the largest difference; above ``--tolerance`` (1e-5) it exits with 1.
+
+Metadata (``onnx.ModelProto.metadata_props``): ``env_id``, ``env_kwargs`` (JSON), ``observation_layout``,
+``action_layout`` and ``action_scaling`` (JSON: θ̇_max, ϖ_max, the control period; `motor_rates` maps an action
+with them), ``source_model`` and ``source_statistics`` (file names with SHA-256),
+``quadcone_gym_version``.
+
+Needs the ``export`` extra (``pip install -e ".[export]"``: torch's exporter, onnx, onnxscript, onnxruntime).
+
+Example::
+
+    python train/export.py --model models/robust/model.zip --out runs/robust.onnx
+    python train/export.py --model models/rotor_loss/model.zip --out runs/rotor_loss.onnx
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import hashlib
+import io
+import json
+import logging
+import sys
+import warnings
+from pathlib import Path
+from typing import Any, NoReturn
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+import quadcone_gym
+from quadcone_gym import _core, artifacts
+
+ROOT = Path(__file__).resolve().parents[1]
+TOLERANCE = 1e-5
+#: Reset seeds of the episodes whose observations the parity check uses (the protocol's first seeds).
+PARITY_SEEDS = (1000, 1001, 1002, 1003)
+ACTION_LAYOUT = [
+    {"index": i, "input": f"cone motor {i + 1}" if i < 4 else f"rotor motor {i - 3}"} for i in range(8)
+]
+
+
+def model_env(model_path: Path, env_id: str | None = None,
+              env_kwargs: dict[str, Any] | None = None) -> tuple[str, dict[str, Any]]:
+    """The env a policy was trained on: ``env_id``/``env_kwargs`` when given, else those recorded in the
+    ``training.json`` beside it, else QuadCone-v0 with its defaults."""
+    record: dict[str, Any] = {}
+    path = model_path.parent / "training.json"
+    if path.is_file():
+        try:
+            record = json.loads(path.read_text())
+        except (OSError, ValueError):
+            record = {}
+    if env_id is None:
+        env_id = str(record.get("env_id", "QuadCone-v0"))
+    if env_kwargs is None:
+        env_kwargs = dict(record.get("env_kwargs") or ({"mode": record["mode"]} if "mode" in record else {}))
+    return env_id, env_kwargs
+
+
+def load_policy(model_path: Path, env_id: str, env_kwargs: dict[str, Any], normalization: bool = True) -> Any:
+    """The policy file and its statistics (`quadcone_gym.artifacts.load`), checked against the env's spaces."""
+    from quadcone_gym.sb3 import QuadConeSB3VecEnv
+
+    venv = QuadConeSB3VecEnv(1, **{**gym.spec(env_id).kwargs, **env_kwargs})
+    return artifacts.load(model_path, venv, normalization=normalization, training=False)
+
+
+def inference_module(model: Any, vecnormalize: Any) -> Any:
+    """A torch module: raw observation -> deterministic action, normalisation and clipping included."""
+    import torch
+
+    policy = model.policy
+    if not hasattr(policy, "mlp_extractor") or not isinstance(model.action_space, gym.spaces.Box):
+        raise TypeError(f"only PPO/A2C MLP policies with a Box action space can be exported, got "
+                        f"{type(policy).__name__}")
+
+    class Inference(torch.nn.Module):
+        def __init__(self) -> None:
+            super().__init__()
+            self.features = policy.features_extractor
+            self.policy_net = policy.mlp_extractor.policy_net
+            self.action_net = policy.action_net
+            n = int(np.prod(model.observation_space.shape))
+            mean, std, clip = np.zeros(n), np.ones(n), np.inf
+            if vecnormalize is not None and vecnormalize.norm_obs:
+                rms = vecnormalize.obs_rms
+                mean, std, clip = rms.mean, np.sqrt(rms.var + vecnormalize.epsilon), vecnormalize.clip_obs
+            self.register_buffer("mean", torch.as_tensor(mean, dtype=torch.float32))
+            self.register_buffer("std", torch.as_tensor(std, dtype=torch.float32))
+            self.clip = float(clip)
+            self.register_buffer("low", torch.as_tensor(model.action_space.low, dtype=torch.float32))
+            self.register_buffer("high", torch.as_tensor(model.action_space.high, dtype=torch.float32))
+
+        def forward(self, obs: torch.Tensor) -> torch.Tensor:
+            x = (obs - self.mean) / self.std
+            if np.isfinite(self.clip):
+                x = torch.clamp(x, -self.clip, self.clip)
+            x = self.features(x)
+            return torch.clamp(self.action_net(self.policy_net(x)), self.low, self.high)
+
+    return Inference().eval()
+
+
+def motor_rates(action: NDArray[np.floating[Any]], rotor_failed: NDArray[np.bool_],
+                scaling: dict[str, Any]) -> NDArray[np.float64]:
+    """The eight motor rates (rad/s) an action commands, from the file's ``action_scaling``: the env's mapping
+    (``help(quadcone_gym.QuadConeEnv)``, "Action Space"), written out for a vehicle's firmware.
+
+    Per arm i (0-3): working rotor motor: θ̇ = a_i·ϖ_max/10, ϖ = (a_{4+i} + 1)/2·ϖ_max, then θ̇ clipped into
+    [-ϖ/10, ϖ/10] (eq. 37); failed rotor motor: θ̇ = (a_i + 1)/2·θ̇_max (a_i·θ̇_max with reverse cone rates
+    allowed), ϖ = 0."""
+    a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+    failed = np.asarray(rotor_failed, dtype=bool)
+    ratio, w_max, c_max = scaling["admissible_ratio"], scaling["rotor_rate_max"], scaling["cone_rate_max"]
+    rotor = np.where(failed, 0.0, 0.5 * (a[..., 4:] + 1.0) * w_max)
+    healthy_cone = np.clip(a[..., :4] * w_max / ratio, -rotor / ratio, rotor / ratio)
+    failed_cone = a[..., :4] * c_max if scaling["allow_reverse_cone"] else 0.5 * (a[..., :4] + 1.0) * c_max
+    return np.concatenate([np.where(failed, failed_cone, healthy_cone), rotor], axis=-1)
+
+
+def sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def metadata(env_id: str, env_kwargs: dict[str, Any], loaded: Any) -> dict[str, str]:
+    core = _core.EnvCoreHandle(1, 1, 0, **{**gym.spec(env_id).kwargs, **env_kwargs})
+    layout = [{"name": name, "start": start, "length": length, "meaning": meaning, "unit": unit}
+              for name, start, length, meaning, unit in core.observation_layout()]
+    cfg = core.config()
+    scaling = {"cone_rate_max": cfg["cone_rate_max"], "rotor_rate_max": cfg["rotor_rate_max"],
+               "admissible_ratio": 10.0, "allow_reverse_cone": bool(cfg["allow_reverse_cone"]),
+               "control_dt": float(core.control_dt), "action_delay_physics_steps": int(cfg["action_delay"])}
+    meta = {
+        "env_id": env_id,
+        "env_kwargs": json.dumps(env_kwargs, sort_keys=True),
+        "observation_layout": json.dumps(layout),
+        "action_layout": json.dumps(ACTION_LAYOUT),
+        "action_scaling": json.dumps(scaling),
+        "source_model": f"{loaded.model_path.name} sha256:{sha256(loaded.model_path)}",
+        "quadcone_gym_version": quadcone_gym.__version__,
+    }
+    if loaded.stats_path is not None:
+        meta["source_statistics"] = f"{loaded.stats_path.name} sha256:{sha256(loaded.stats_path)}"
+    return meta
+
+
+def export(model_path: Path, out: Path, *, env_id: str | None = None, env_kwargs: dict[str, Any] | None = None,
+           normalization: bool = True, opset: int | None = None) -> dict[str, Any]:
+    """Writes the ONNX file (atomically) and returns what it holds: env id and kwargs, shapes, metadata."""
+    import onnx
+    import torch
+
+    env_id, env_kwargs = model_env(model_path, env_id, env_kwargs)
+    loaded = load_policy(model_path, env_id, env_kwargs, normalization)
+    module = inference_module(loaded.model, loaded.vecnormalize)
+    n_obs = int(np.prod(loaded.model.observation_space.shape))
+    example = torch.zeros(2, n_obs, dtype=torch.float32)
+    # The exporter reports its progress on stdout and warns of operators of packages not installed
+    # (torchvision); the script prints its own summary instead.
+    logging.getLogger("torch.onnx").setLevel(logging.ERROR)
+    with contextlib.redirect_stdout(io.StringIO()):
+        program = torch.onnx.export(module, (example,), input_names=["obs"], output_names=["action"],
+                                    dynamic_shapes=({0: torch.export.Dim("batch")},), opset_version=opset,
+                                    dynamo=True, verbose=False)
+    proto = program.model_proto
+    onnx.helper.set_model_props(proto, metadata(env_id, env_kwargs, loaded))
+    onnx.checker.check_model(proto)
+    artifacts.atomic_write_bytes(out, proto.SerializeToString())
+    return {"env_id": env_id, "env_kwargs": env_kwargs, "n_obs": n_obs, "loaded": loaded}
+
+
+def episode_observations(loaded: Any, env_id: str, env_kwargs: dict[str, Any], n: int = 1000,
+                         seeds: tuple[int, ...] = PARITY_SEEDS) -> NDArray[np.float32]:
+    """``n`` raw observations of real episodes: the policy flies its own env from ``seeds`` (one sub-env each,
+    autoreset on), its actions from SB3's ``predict``."""
+    envs = gym.make_vec(env_id, num_envs=len(seeds), vectorization_mode="vector_entry_point", **env_kwargs)
+    obs, _ = envs.reset(seed=list(seeds))  # type: ignore[arg-type]  # one seed per sub-env
+    rows = []
+    while sum(len(r) for r in rows) < n:
+        rows.append(obs.copy())
+        action, _ = loaded.model.predict(normalized(loaded, obs), deterministic=True)
+        obs, *_ = envs.step(action)
+    envs.close()
+    return np.concatenate(rows)[:n]
+
+
+def normalized(loaded: Any, obs: NDArray[np.float32]) -> NDArray[np.float32]:
+    return loaded.vecnormalize.normalize_obs(obs) if loaded.vecnormalize is not None else obs
+
+
+def sb3_actions(loaded: Any, obs: NDArray[np.float32]) -> NDArray[np.float32]:
+    """stable-baselines3's deterministic ``predict`` on raw observations, normalised by the policy's statistics."""
+    action, _ = loaded.model.predict(normalized(loaded, obs), deterministic=True)
+    return np.asarray(action, dtype=np.float32)
+
+
+def onnx_actions(path: Path, obs: NDArray[np.float32]) -> NDArray[np.float32]:
+    import onnxruntime as ort
+
+    session = ort.InferenceSession(str(path), providers=["CPUExecutionProvider"])
+    (action,) = session.run(["action"], {"obs": np.asarray(obs, dtype=np.float32)})
+    return np.asarray(action)
+
+
+def parity(path: Path, loaded: Any, obs: NDArray[np.float32]) -> float:
+    """Largest |onnxruntime - SB3 predict| over the observations."""
+    return float(np.max(np.abs(onnx_actions(path, obs) - sb3_actions(loaded, obs))))
+
+
+def file_error(parser: argparse.ArgumentParser, message: str) -> NoReturn:
+    parser.exit(2, f"{parser.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--model", type=Path, required=True, help="policy file (.zip) saved by train/train.py")
+    parser.add_argument("--out", type=Path, required=True, help="ONNX file to write (.onnx)")
+    parser.add_argument("--env", dest="env_id", choices=["QuadCone-v0", "QuadCone-v1"], default=None,
+                        help="env the policy flies (default: training.json's beside the model, else QuadCone-v0)")
+    parser.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY=VALUE",
+                        help="env keyword arguments, values as YAML (default: training.json's)")
+    parser.add_argument("--no-normalization", action="store_true",
+                        help="export without the VecNormalize statistics (a policy trained on raw observations)")
+    parser.add_argument("--opset", type=int, default=None, help="ONNX opset (default: the exporter's)")
+    parser.add_argument("--parity-observations", type=int, default=1000,
+                        help="observations of real episodes for the check against SB3 (0: no check)")
+    parser.add_argument("--tolerance", type=float, default=TOLERANCE, help="largest allowed |difference|")
+    return parser
+
+
+def parse_env_kwargs(parser: argparse.ArgumentParser, items: list[str] | None) -> dict[str, Any] | None:
+    if items is None:
+        return None
+    import yaml
+
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            parser.error(f"argument --env-kwargs: expected KEY=VALUE, got {item!r}")
+        out[key] = yaml.safe_load(value)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    # QuadCone-v0 is frozen, not deprecated: Gymnasium's "out of date" notice is noise here.
+    warnings.filterwarnings("ignore", message=".*QuadCone-v0 is out of date")
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.out.suffix != ".onnx":
+        parser.error(f"argument --out: expected a .onnx file, got {str(args.out)!r}")
+    if args.parity_observations < 0:
+        parser.error(f"argument --parity-observations: must be >= 0, got {args.parity_observations}")
+    if not args.model.is_file():
+        file_error(parser, f"{args.model}: no such policy file")
+    env_kwargs = parse_env_kwargs(parser, args.env_kwargs)
+    try:
+        import onnx  # noqa: F401
+        import onnxruntime  # noqa: F401
+        import onnxscript  # noqa: F401
+    except ImportError as exc:
+        file_error(parser, f"{exc.name} is not installed; install the export extra: pip install -e \".[export]\"")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        info = export(args.model, args.out, env_id=args.env_id, env_kwargs=env_kwargs,
+                      normalization=not args.no_normalization, opset=args.opset)
+    except (artifacts.MissingStatisticsError, artifacts.UnreadableArtifactError,
+            artifacts.SpaceMismatchError, artifacts.StatisticsMismatchError) as exc:
+        file_error(parser, str(exc))
+    except (TypeError, ValueError) as exc:  # bad env keywords, a policy that cannot be exported
+        parser.error(str(exc))
+    print(f"wrote {args.out}: {info['env_id']} {json.dumps(info['env_kwargs'])}, obs ({info['n_obs']},) float32 "
+          f"-> action (8,) in [-1, 1]")
+    if args.parity_observations:
+        obs = episode_observations(info["loaded"], info["env_id"], info["env_kwargs"], args.parity_observations)
+        diff = parity(args.out, info["loaded"], obs)
+        ok = diff <= args.tolerance
+        print(f"parity with SB3 predict on {len(obs)} observations of episodes from seeds "
+              f"{PARITY_SEEDS[0]}-{PARITY_SEEDS[-1]}: max |diff| = {diff:.2e} "
+              f"({'within' if ok else 'ABOVE'} {args.tolerance:g})")
+        if not ok:
+            return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
