@@ -63,6 +63,7 @@ __all__ = [
     "load",
     "save",
     "stats_path",
+    "trained_env",
 ]
 
 #: Stable-baselines3's checkpoint names: ``<prefix>_<steps>_steps.zip``.
@@ -91,6 +92,25 @@ def stats_path(model_path: str | os.PathLike[str]) -> Path:
     else:
         name = f"{stem}_vecnormalize"
     return path.with_name(name + ".pkl")
+
+
+def trained_env(model_path: str | os.PathLike[str]) -> tuple[str, dict[str, Any]]:
+    """The env id and keyword arguments a policy was trained with, from the ``training.json`` that train.py
+    writes beside it (for a checkpoint, in the folder above ``checkpoints/``); QuadCone-v0 with its
+    defaults (or the recorded ``mode``) when there is no record."""
+    path = Path(model_path)
+    for folder in (path.parent, path.parent.parent):
+        record_path = folder / "training.json"
+        if record_path.is_file():
+            try:
+                record = json.loads(record_path.read_text())
+            except (OSError, ValueError):
+                break
+            kwargs = record.get("env_kwargs")
+            if kwargs is None:
+                kwargs = {"mode": record["mode"]} if "mode" in record else {}
+            return str(record.get("env_id", "QuadCone-v0")), dict(kwargs)
+    return "QuadCone-v0", {}
 
 
 def checkpoint_path(directory: str | os.PathLike[str], prefix: str, steps: int) -> Path:

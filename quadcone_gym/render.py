@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Renderer"]
+__all__ = ["Renderer", "annotate"]
 
 
 def _pygame() -> Any:
@@ -119,3 +119,21 @@ class Renderer:
         if self.window is not None:
             self.pg.display.quit()
             self.window = None
+
+
+def annotate(frame: NDArray[np.uint8], lines: list[tuple[str, tuple[int, int, int]]],
+             size: int | None = None) -> NDArray[np.uint8]:
+    """``frame`` (H, W, 3) with text lines drawn at its top left, each ``(text, rgb)``, in pygame's default
+    font at ``size`` px (default: 1/22 of the height)."""
+    pg = _pygame()
+    if not pg.font.get_init():
+        pg.font.init()
+    height = frame.shape[0]
+    font = pg.font.Font(None, size or max(12, height // 22))
+    surface = pg.surfarray.make_surface(np.ascontiguousarray(np.transpose(frame, (1, 0, 2))))
+    y = 6
+    for text, color in lines:
+        image = font.render(text, True, color)
+        surface.blit(image, (8, y))
+        y += image.get_height() + 2
+    return np.transpose(np.array(pg.surfarray.pixels3d(surface), dtype=np.uint8), (1, 0, 2)).copy()

@@ -454,3 +454,17 @@ def test_ctrl_c_during_the_quickstart_saves_the_run(tmp_path: Path) -> None:
     assert record["status"] == "interrupted" and record["latest_save"]["model"] == "model.zip"
     assert f"--resume {out}" in err.decode()
     artifacts.load(out / "model.zip", QuadConeSB3VecEnv(1))
+
+
+def test_trained_env_reads_the_record_beside_the_policy(tmp_path: Path) -> None:
+    from quadcone_gym.artifacts import trained_env
+
+    assert trained_env(tmp_path / "model.zip") == ("QuadCone-v0", {})
+    (tmp_path / "training.json").write_text(json.dumps({"mode": "rotor_loss"}))  # a record before env_id
+    assert trained_env(tmp_path / "model.zip") == ("QuadCone-v0", {"mode": "rotor_loss"})
+    (tmp_path / "training.json").write_text(json.dumps({"env_id": "QuadCone-v1", "mode": "healthy",
+                                                        "env_kwargs": {"mode": "fault_injection", "gust_max": 0}}))
+    expected = ("QuadCone-v1", {"mode": "fault_injection", "gust_max": 0})
+    assert trained_env(tmp_path / "model.zip") == expected
+    assert trained_env(tmp_path / "checkpoints" / "ppo_x_8192_steps.zip") == expected
+    assert trained_env(ROOT / "models" / "robust" / "model.zip") == ("QuadCone-v1", {"mode": "fault_injection"})

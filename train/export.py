@@ -63,20 +63,10 @@ ACTION_LAYOUT = [
 
 def model_env(model_path: Path, env_id: str | None = None,
               env_kwargs: dict[str, Any] | None = None) -> tuple[str, dict[str, Any]]:
-    """The env a policy was trained on: ``env_id``/``env_kwargs`` when given, else those recorded in the
-    ``training.json`` beside it, else QuadCone-v0 with its defaults."""
-    record: dict[str, Any] = {}
-    path = model_path.parent / "training.json"
-    if path.is_file():
-        try:
-            record = json.loads(path.read_text())
-        except (OSError, ValueError):
-            record = {}
-    if env_id is None:
-        env_id = str(record.get("env_id", "QuadCone-v0"))
-    if env_kwargs is None:
-        env_kwargs = dict(record.get("env_kwargs") or ({"mode": record["mode"]} if "mode" in record else {}))
-    return env_id, env_kwargs
+    """The env a policy was trained on (`quadcone_gym.artifacts.trained_env`), ``env_id``/``env_kwargs``
+    over it when given."""
+    recorded_id, recorded_kwargs = artifacts.trained_env(model_path)
+    return env_id or recorded_id, recorded_kwargs if env_kwargs is None else env_kwargs
 
 
 def load_policy(model_path: Path, env_id: str, env_kwargs: dict[str, Any], normalization: bool = True) -> Any:
