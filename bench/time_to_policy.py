@@ -70,14 +70,9 @@ def build_model(train: ModuleType, hp: dict[str, Any], mode: str, seed: int, n_e
     venv.seed(seed)
     timer = StepTimer(venv)
     env: Any = VecMonitor(timer)
-    ppo_kwargs = {k: v for k, v in hp.items() if k not in train.NON_PPO_KEYS}
-    ppo_kwargs["policy_kwargs"] = train.parse_policy_kwargs(ppo_kwargs.get("policy_kwargs"))
-    train.parse_schedules(ppo_kwargs)
-    ppo_kwargs["n_steps"] = int(ppo_kwargs.get("n_steps", 2048))
-    if "batch_size" in ppo_kwargs:
-        ppo_kwargs["batch_size"] = min(int(ppo_kwargs["batch_size"]), ppo_kwargs["n_steps"] * n)
-    if hp.get("normalize", False):
-        env = VecNormalize(env, gamma=float(ppo_kwargs.get("gamma", 0.99)), **dict(hp.get("normalize_kwargs") or {}))
+    ppo_kwargs, normalize, norm_kwargs = train.ppo_arguments(hp, n)
+    if normalize:
+        env = VecNormalize(env, gamma=float(ppo_kwargs.get("gamma", 0.99)), **norm_kwargs)
     model = PPO(hp.get("policy", "MlpPolicy"), env, seed=seed, device="cpu", verbose=0, **ppo_kwargs)
     return model, timer
 

@@ -357,6 +357,19 @@ def restore_evaluations(callback: EvalCallback, log: Path, best: dict[str, Any] 
     callback.evaluations_length = [[int(n) for n in row] for row in lengths]
 
 
+def ppo_arguments(hp: dict[str, Any], n_envs: int) -> tuple[dict[str, Any], bool, dict[str, Any]]:
+    """From a YAML entry: PPO's keyword arguments (policy_kwargs and schedules parsed), whether to normalise,
+    and VecNormalize's keyword arguments."""
+    ppo_kwargs = {k: v for k, v in hp.items() if k not in NON_PPO_KEYS}
+    ppo_kwargs["policy_kwargs"] = parse_policy_kwargs(ppo_kwargs.get("policy_kwargs"))
+    parse_schedules(ppo_kwargs)
+    ppo_kwargs["n_steps"] = int(ppo_kwargs.get("n_steps", 2048))
+    # The rollout buffer holds n_steps * n_envs samples; keep batch_size a divisor when --n-envs shrinks it.
+    if "batch_size" in ppo_kwargs:
+        ppo_kwargs["batch_size"] = min(int(ppo_kwargs["batch_size"]), ppo_kwargs["n_steps"] * n_envs)
+    return ppo_kwargs, bool(hp.get("normalize", False)), dict(hp.get("normalize_kwargs") or {})
+
+
 def file_error(parser: argparse.ArgumentParser, message: str) -> NoReturn:
     """A usage error about a file (missing, unreadable, not the policy's own statistics): one line naming
     it, without the usage text."""
@@ -510,15 +523,7 @@ def main(argv: list[str] | None = None) -> int:
                 check_seed_range(first, count, what)
             except ValueError as exc:
                 parser.error(f"{flag}: {exc}")
-    normalize = bool(hp.get("normalize", False))
-    norm_kwargs = dict(hp.get("normalize_kwargs") or {})
-    ppo_kwargs = {k: v for k, v in hp.items() if k not in NON_PPO_KEYS}
-    ppo_kwargs["policy_kwargs"] = parse_policy_kwargs(ppo_kwargs.get("policy_kwargs"))
-    parse_schedules(ppo_kwargs)
-    ppo_kwargs["n_steps"] = int(ppo_kwargs.get("n_steps", 2048))
-    # The rollout buffer holds n_steps * n_envs samples; keep batch_size a divisor when --n-envs shrinks it.
-    if "batch_size" in ppo_kwargs:
-        ppo_kwargs["batch_size"] = min(int(ppo_kwargs["batch_size"]), ppo_kwargs["n_steps"] * n_envs)
+    ppo_kwargs, normalize, norm_kwargs = ppo_arguments(hp, n_envs)
     hp_record = {k: (v if isinstance(v, (int, float, str, bool, type(None))) else repr(v)) for k, v in hp.items()}
     if prior_record is not None and prior_record["hyperparams"] != hp_record:
         parser.error(f"--resume: {hp_path} has changed since the run started; restore it to resume")
