@@ -30,6 +30,7 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "bench"))
+sys.path.insert(0, str(ROOT / "train"))  # the scripts' own imports (train/cli.py)
 
 
 def load_module(name: str) -> ModuleType:

@@ -4,7 +4,6 @@ or made for another env, written atomically; checkpoints evaluate exactly like t
 from __future__ import annotations
 
 import contextlib
-import importlib.util
 import json
 import os
 import pickle
@@ -31,6 +30,8 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 from quadcone_gym import artifacts
 from quadcone_gym.sb3 import QuadConeSB3VecEnv
 
+from scripts import load_script
+
 ROOT = Path(__file__).resolve().parents[1]
 
 #: Hyperparameters small enough for a training run of a few thousand steps in a second or two.
@@ -50,12 +51,7 @@ QuadCone-v0:
 
 
 def load_module(name: str) -> ModuleType:
-    spec = importlib.util.spec_from_file_location(f"train_{name}_artifacts", ROOT / "train" / f"{name}.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
+    return load_script(name, f"train_{name}_artifacts")
 
 
 def tiny_hyperparams(directory: Path) -> Path:

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from dataclasses import asdict
 from pathlib import Path
 from types import ModuleType
@@ -13,17 +11,14 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
+from scripts import load_script
+
 ROOT = Path(__file__).resolve().parents[1]
 SEEDS = [1000, 1001, 1002, 1003, 1004]
 
 
 def load_evaluate() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("train_evaluate_batched", ROOT / "train" / "evaluate.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
+    return load_script("evaluate", "train_evaluate_batched")
 
 
 @pytest.mark.parametrize(("mode", "controller"), [("rotor_loss", "ppo"), ("rotor_loss", "open_loop"),

@@ -3,7 +3,6 @@ real episodes (max |diff| <= 1e-5), with the normalisation and the action clippi
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import subprocess
 import sys
@@ -17,17 +16,14 @@ pytest.importorskip("stable_baselines3")
 pytest.importorskip("onnx")
 pytest.importorskip("onnxruntime")
 
+from scripts import load_script
+
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "train" / "export.py"
 
 
 def load_export() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("train_export", SCRIPT)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
+    return load_script("export", "train_export")
 
 
 export = load_export()

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import subprocess
 import sys
 from pathlib import Path
@@ -14,6 +13,8 @@ import pytest
 
 pytest.importorskip("pygame")
 pytest.importorskip("moviepy")
+from scripts import load_script
+
 iio = pytest.importorskip("imageio.v3")
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -21,12 +22,7 @@ SCRIPT = ROOT / "train" / "record.py"
 
 
 def load_record() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("train_record", SCRIPT)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
+    return load_script("record", "train_record")
 
 
 record = load_record()

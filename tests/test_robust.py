@@ -4,7 +4,6 @@ the committed models/robust policy against its report (docs/robust_policy/result
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import subprocess
 import sys
@@ -23,6 +22,8 @@ import quadcone_gym  # noqa: F401
 from quadcone_gym import scenarios
 from quadcone_gym.sb3 import ActionRatePenalty, QuadConeSB3VecEnv
 
+from scripts import load_script
+
 ROOT = Path(__file__).resolve().parents[1]
 MODEL = ROOT / "models" / "robust" / "model.zip"
 REPORT = ROOT / "docs" / "robust_policy" / "results.json"
@@ -31,12 +32,7 @@ SEEDS_PER_PATTERN = 8
 
 
 def load_module(name: str) -> ModuleType:
-    spec = importlib.util.spec_from_file_location(f"robust_{name}", ROOT / "train" / f"{name}.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
+    return load_script(name, f"robust_{name}")
 
 
 def config(**kwargs: object) -> dict[str, object]:

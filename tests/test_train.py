@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 import re
@@ -20,6 +19,8 @@ import pytest
 import stable_baselines3  # noqa: F401
 import torch  # noqa: F401
 
+from scripts import load_script
+
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs" / "results" / "results.json"
 MODES = ("healthy", "rotor_loss", "fault_injection")
@@ -28,12 +29,7 @@ TARGET = np.array([0.0, 0.0, 1.0])
 
 
 def load_module(name: str) -> ModuleType:
-    spec = importlib.util.spec_from_file_location(f"train_{name}", ROOT / "train" / f"{name}.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
+    return load_script(name, f"train_{name}")
 
 
 def test_train_then_evaluate_smoke(tmp_path: Path) -> None:

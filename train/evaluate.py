@@ -66,7 +66,7 @@ import sys
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -74,6 +74,8 @@ from numpy.typing import NDArray
 
 import quadcone_gym  # noqa: F401  (registers QuadCone-v0)
 from quadcone_gym import _core, artifacts, observation_index, scenarios
+
+from cli import file_error
 
 MODES = tuple(_core.MODES)
 CONTROLLERS = ("ppo", "open_loop", "zero")
@@ -871,12 +873,6 @@ def parse_model_overrides(items: list[str]) -> dict[str, Path]:
             raise SystemExit(f"--model expects MODE=PATH with MODE in {', '.join(MODES)}, got {item!r}")
         out[mode] = Path(path)
     return out
-
-
-def file_error(parser: argparse.ArgumentParser, message: str) -> NoReturn:
-    """A usage error about a file (missing, unreadable, not the policy's own statistics): one line naming
-    it, without the usage text."""
-    parser.exit(2, f"{parser.prog}: error: {message}\n")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -43,7 +43,7 @@ import logging
 import sys
 import warnings
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -51,6 +51,8 @@ from numpy.typing import NDArray
 
 import quadcone_gym
 from quadcone_gym import _core, artifacts
+
+from cli import file_error, parse_env_kwargs
 
 ROOT = Path(__file__).resolve().parents[1]
 TOLERANCE = 1e-5
@@ -219,10 +221,6 @@ def parity(path: Path, loaded: Any, obs: NDArray[np.float32]) -> float:
     return float(np.max(np.abs(onnx_actions(path, obs) - sb3_actions(loaded, obs))))
 
 
-def file_error(parser: argparse.ArgumentParser, message: str) -> NoReturn:
-    parser.exit(2, f"{parser.prog}: error: {message}\n")
-
-
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -241,20 +239,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def parse_env_kwargs(parser: argparse.ArgumentParser, items: list[str] | None) -> dict[str, Any] | None:
-    if items is None:
-        return None
-    import yaml
-
-    out: dict[str, Any] = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            parser.error(f"argument --env-kwargs: expected KEY=VALUE, got {item!r}")
-        out[key] = yaml.safe_load(value)
-    return out
-
-
 def main(argv: list[str] | None = None) -> int:
     # QuadCone-v0 is frozen, not deprecated: Gymnasium's "out of date" notice is noise here.
     warnings.filterwarnings("ignore", message=".*QuadCone-v0 is out of date")
@@ -266,7 +250,10 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"argument --parity-observations: must be >= 0, got {args.parity_observations}")
     if not args.model.is_file():
         file_error(parser, f"{args.model}: no such policy file")
-    env_kwargs = parse_env_kwargs(parser, args.env_kwargs)
+    try:
+        env_kwargs = None if args.env_kwargs is None else parse_env_kwargs(args.env_kwargs)
+    except ValueError as exc:
+        parser.error(f"argument --env-kwargs: {exc}")
     try:
         import onnx  # noqa: F401
         import onnxruntime  # noqa: F401

@@ -30,12 +30,12 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import evaluate  # noqa: E402  (train/evaluate.py: the protocol's policies and errors)
+import quadcone_gym  # noqa: F401  (registers the envs)
+from quadcone_gym import artifacts, scenarios
+from quadcone_gym.render import annotate
 
-import quadcone_gym  # noqa: E402,F401  (registers the envs)
-from quadcone_gym import artifacts, scenarios  # noqa: E402
-from quadcone_gym.render import annotate  # noqa: E402
+import evaluate  # train/evaluate.py: the protocol's policies
+from cli import file_error, parse_env_kwargs
 
 ROOT = Path(__file__).resolve().parents[1]
 FORMATS = (".mp4", ".gif")
@@ -118,18 +118,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def parse_env_kwargs(parser: argparse.ArgumentParser, items: list[str]) -> dict[str, Any]:
-    import yaml
-
-    out: dict[str, Any] = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            parser.error(f"argument --env-kwargs: expected KEY=VALUE, got {item!r}")
-        out[key] = yaml.safe_load(value)
-    return out
-
-
 def main(argv: list[str] | None = None) -> int:
     warnings.filterwarnings("ignore", message=".*QuadCone-v0 is out of date")
     parser = build_parser()
@@ -142,13 +130,16 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"argument --size: must be in 64..2048 px, got {args.size}")
     if args.seconds is not None and not args.seconds > 0:
         parser.error(f"argument --seconds: must be > 0, got {args.seconds}")
-    cli_kwargs = parse_env_kwargs(parser, args.env_kwargs)
+    try:
+        cli_kwargs = parse_env_kwargs(args.env_kwargs)
+    except ValueError as exc:
+        parser.error(f"argument --env-kwargs: {exc}")
     model = args.model
     if args.controller == "ppo" and model is None:
         v1 = args.env_id == "QuadCone-v1" or args.pattern is not None or args.condition is not None
         model = ROOT / "models" / ("robust" if v1 else (args.mode or "rotor_loss")) / "model.zip"
     if model is not None and args.controller == "ppo" and not model.is_file():
-        evaluate.file_error(parser, f"{model}: no such policy file")
+        file_error(parser, f"{model}: no such policy file")
     env_id, env_kwargs = artifacts.trained_env(model) if args.controller == "ppo" else ("QuadCone-v0", {})
     if args.pattern is not None or args.condition is not None:
         env_id = "QuadCone-v1"
@@ -174,13 +165,13 @@ def main(argv: list[str] | None = None) -> int:
             title = f"{args.controller} on {env_id}"
     except (artifacts.MissingStatisticsError, artifacts.UnreadableArtifactError,
             artifacts.SpaceMismatchError, artifacts.StatisticsMismatchError) as exc:
-        evaluate.file_error(parser, str(exc))
+        file_error(parser, str(exc))
     except ImportError as exc:
-        evaluate.file_error(parser, f'{exc.name} is not installed; install the train extra: pip install -e ".[train]"')
+        file_error(parser, f'{exc.name} is not installed; install the train extra: pip install -e ".[train]"')
     try:
         import moviepy  # noqa: F401
     except ImportError:
-        evaluate.file_error(parser, 'moviepy is not installed; install the video extra: pip install -e ".[video]"')
+        file_error(parser, 'moviepy is not installed; install the video extra: pip install -e ".[video]"')
     frames, summary = record(env, policy, args.seed, args.fps, title, args.seconds)
     env.close()
     args.out.parent.mkdir(parents=True, exist_ok=True)

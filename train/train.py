@@ -56,7 +56,7 @@ import signal
 import sys
 import time
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -69,6 +69,8 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecMonitor, 
 import quadcone_gym
 from quadcone_gym import _core, artifacts
 from quadcone_gym.sb3 import QuadConeSB3VecEnv
+
+from cli import file_error, parse_env_kwargs
 
 HERE = Path(__file__).resolve().parent
 MODES = tuple(_core.MODES)
@@ -109,17 +111,6 @@ def load_entry(path: Path, env_id: str | None = None) -> tuple[str, dict[str, An
 def load_hyperparams(path: Path, env_id: str | None = None) -> dict[str, Any]:
     """The hyperparameters of one entry of an rl-zoo3-style YAML file (`load_entry`)."""
     return load_entry(path, env_id)[1]
-
-
-def parse_env_kwargs(items: list[str]) -> dict[str, Any]:
-    """``--env-kwargs key=value ...`` as a dict, each value read as YAML (numbers, lists, strings)."""
-    out: dict[str, Any] = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            raise ValueError(f"expected key=value, got {item!r}")
-        out[key] = yaml.safe_load(value)
-    return out
 
 
 def env_settings(env_id: str, yaml_kwargs: dict[str, Any], mode: str | None,
@@ -368,12 +359,6 @@ def ppo_arguments(hp: dict[str, Any], n_envs: int) -> tuple[dict[str, Any], bool
     if "batch_size" in ppo_kwargs:
         ppo_kwargs["batch_size"] = min(int(ppo_kwargs["batch_size"]), ppo_kwargs["n_steps"] * n_envs)
     return ppo_kwargs, bool(hp.get("normalize", False)), dict(hp.get("normalize_kwargs") or {})
-
-
-def file_error(parser: argparse.ArgumentParser, message: str) -> NoReturn:
-    """A usage error about a file (missing, unreadable, not the policy's own statistics): one line naming
-    it, without the usage text."""
-    parser.exit(2, f"{parser.prog}: error: {message}\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
