@@ -27,10 +27,11 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from quote import refill
 
 import quadcone_gym  # noqa: F401  (registers QuadCone-v0)
 from quadcone_gym import QuadConeVectorEnv
+
+from quote import refill
 
 HERE = Path(__file__).resolve().parent
 
