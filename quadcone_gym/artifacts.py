@@ -50,6 +50,7 @@ from typing import Any
 
 __all__ = [
     "Artifact",
+    "ArtifactError",
     "MissingStatisticsError",
     "SpaceMismatchError",
     "StatisticsMismatchError",
@@ -227,7 +228,12 @@ def _write_all(items: list[tuple[Path, bytes]]) -> None:
 # --- saving and loading --------------------------------------------------------------------------------
 
 
-class MissingStatisticsError(FileNotFoundError):
+class ArtifactError(Exception):
+    """Base of the errors below: a policy artifact that cannot be used as it is. A command-line tool reports
+    one as a single line naming the file."""
+
+
+class MissingStatisticsError(ArtifactError, FileNotFoundError):
     """A policy's observation-normalisation statistics are not where the naming rule puts them."""
 
     def __init__(self, model_path: Path, expected: Path) -> None:
@@ -239,15 +245,15 @@ class MissingStatisticsError(FileNotFoundError):
         )
 
 
-class SpaceMismatchError(ValueError):
+class SpaceMismatchError(ArtifactError, ValueError):
     """A policy's observation or action space differs from the env's."""
 
 
-class StatisticsMismatchError(ValueError):
+class StatisticsMismatchError(ArtifactError, ValueError):
     """The statistics beside a policy are not the ones it was saved with."""
 
 
-class UnreadableArtifactError(ValueError):
+class UnreadableArtifactError(ArtifactError, ValueError):
     """A policy or statistics file exists but cannot be read (truncated, corrupt, or not such a file)."""
 
     def __init__(self, path: Path, what: str, cause: BaseException) -> None:

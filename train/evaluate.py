@@ -647,8 +647,7 @@ def run_suite(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
             policies[c] = suite_policy(c, models, not args.no_normalization)
         except artifacts.MissingStatisticsError as exc:
             file_error(parser, f"--model: {exc}; pass --no-normalization to evaluate it on raw observations")
-        except (artifacts.SpaceMismatchError, artifacts.StatisticsMismatchError,
-                artifacts.UnreadableArtifactError) as exc:
+        except artifacts.ArtifactError as exc:
             file_error(parser, f"--model: {exc}")
     if args.first_seed != FIRST_SEED and FIRST_SEED - args.episodes < args.first_seed < FIRST_SEED + N_EPISODES:
         parser.error(f"--first-seed: development seeds {args.first_seed}.. must not overlap the protocol's "
@@ -952,8 +951,7 @@ def main(argv: list[str] | None = None) -> int:
                 policies[mode] = PPOPolicy(path, normalization=not args.no_normalization)
             except artifacts.MissingStatisticsError as exc:
                 file_error(parser, f"{which}: {exc}; pass --no-normalization to evaluate it on raw observations")
-            except (artifacts.SpaceMismatchError, artifacts.StatisticsMismatchError,
-                    artifacts.UnreadableArtifactError) as exc:
+            except artifacts.ArtifactError as exc:
                 file_error(parser, f"{which}: {exc}")
     seeds = list(range(FIRST_SEED, FIRST_SEED + args.episodes))
     trace_seeds = tuple(seeds[: args.plot_episodes])

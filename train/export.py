@@ -264,8 +264,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         info = export(args.model, args.out, env_id=args.env_id, env_kwargs=env_kwargs,
                       normalization=not args.no_normalization, opset=args.opset)
-    except (artifacts.MissingStatisticsError, artifacts.UnreadableArtifactError,
-            artifacts.SpaceMismatchError, artifacts.StatisticsMismatchError) as exc:
+    except artifacts.ArtifactError as exc:
         file_error(parser, str(exc))
     except (TypeError, ValueError) as exc:  # bad env keywords, a policy that cannot be exported
         parser.error(str(exc))

@@ -163,8 +163,7 @@ def main(argv: list[str] | None = None) -> int:
         else:
             policy = {"open_loop": evaluate.open_loop_policy, "zero": evaluate.zero_policy}[args.controller]
             title = f"{args.controller} on {env_id}"
-    except (artifacts.MissingStatisticsError, artifacts.UnreadableArtifactError,
-            artifacts.SpaceMismatchError, artifacts.StatisticsMismatchError) as exc:
+    except artifacts.ArtifactError as exc:
         file_error(parser, str(exc))
     except ImportError as exc:
         file_error(parser, f'{exc.name} is not installed; install the train extra: pip install -e ".[train]"')

@@ -548,8 +548,7 @@ def main(argv: list[str] | None = None) -> int:
         hint = ("pass --fresh-statistics to fine-tune it with new statistics" if latest is None
                 else "the save is incomplete")
         file_error(parser, f"{exc}; {hint}")
-    except (artifacts.SpaceMismatchError, artifacts.StatisticsMismatchError,
-            artifacts.UnreadableArtifactError) as exc:
+    except artifacts.ArtifactError as exc:
         file_error(parser, str(exc))
     if loaded is not None:
         model = loaded.model
