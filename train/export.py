@@ -52,9 +52,8 @@ from numpy.typing import NDArray
 import quadcone_gym
 from quadcone_gym import _core, artifacts
 
-from cli import file_error, parse_env_kwargs
+from cli import file_error, parse_env_kwargs, spec_kwargs
 
-ROOT = Path(__file__).resolve().parents[1]
 TOLERANCE = 1e-5
 #: Reset seeds of the episodes whose observations the parity check uses (the protocol's first seeds).
 PARITY_SEEDS = (1000, 1001, 1002, 1003)
@@ -75,7 +74,7 @@ def load_policy(model_path: Path, env_id: str, env_kwargs: dict[str, Any], norma
     """The policy file and its statistics (`quadcone_gym.artifacts.load`), checked against the env's spaces."""
     from quadcone_gym.sb3 import QuadConeSB3VecEnv
 
-    venv = QuadConeSB3VecEnv(1, **{**gym.spec(env_id).kwargs, **env_kwargs})
+    venv = QuadConeSB3VecEnv(1, **spec_kwargs(env_id, env_kwargs))
     return artifacts.load(model_path, venv, normalization=normalization, training=False)
 
 
@@ -137,7 +136,7 @@ def sha256(path: Path) -> str:
 
 
 def metadata(env_id: str, env_kwargs: dict[str, Any], loaded: Any) -> dict[str, str]:
-    core = _core.EnvCoreHandle(1, 1, 0, **{**gym.spec(env_id).kwargs, **env_kwargs})
+    core = _core.EnvCoreHandle(1, 1, 0, **spec_kwargs(env_id, env_kwargs))
     layout = [{"name": name, "start": start, "length": length, "meaning": meaning, "unit": unit}
               for name, start, length, meaning, unit in core.observation_layout()]
     cfg = core.config()
@@ -192,19 +191,15 @@ def episode_observations(loaded: Any, env_id: str, env_kwargs: dict[str, Any], n
     rows = []
     while sum(len(r) for r in rows) < n:
         rows.append(obs.copy())
-        action, _ = loaded.model.predict(normalized(loaded, obs), deterministic=True)
-        obs, *_ = envs.step(action)
+        obs, *_ = envs.step(sb3_actions(loaded, obs))
     envs.close()
     return np.concatenate(rows)[:n]
 
 
-def normalized(loaded: Any, obs: NDArray[np.float32]) -> NDArray[np.float32]:
-    return loaded.vecnormalize.normalize_obs(obs) if loaded.vecnormalize is not None else obs
-
-
 def sb3_actions(loaded: Any, obs: NDArray[np.float32]) -> NDArray[np.float32]:
     """stable-baselines3's deterministic ``predict`` on raw observations, normalised by the policy's statistics."""
-    action, _ = loaded.model.predict(normalized(loaded, obs), deterministic=True)
+    x = loaded.vecnormalize.normalize_obs(obs) if loaded.vecnormalize is not None else obs
+    action, _ = loaded.model.predict(x, deterministic=True)
     return np.asarray(action, dtype=np.float32)
 
 

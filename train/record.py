@@ -35,7 +35,7 @@ from quadcone_gym import artifacts, scenarios
 from quadcone_gym.render import annotate
 
 import evaluate  # train/evaluate.py: the protocol's policies
-from cli import file_error, parse_env_kwargs
+from cli import file_error, parse_env_kwargs, spec_kwargs
 
 ROOT = Path(__file__).resolve().parents[1]
 FORMATS = (".mp4", ".gif")
@@ -158,7 +158,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.controller == "ppo":
             policy: Any = evaluate.PPOPolicy(model, normalization=not args.no_normalization,
-                                             env_kwargs={**gym.spec(env_id).kwargs, **env_kwargs})
+                                             env_kwargs=spec_kwargs(env_id, env_kwargs))
             title = f"{model.parent.name}/{model.name} on {env_id}"
         else:
             policy = {"open_loop": evaluate.open_loop_policy, "zero": evaluate.zero_policy}[args.controller]

@@ -58,7 +58,6 @@ import time
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 import torch
 import yaml
@@ -70,7 +69,7 @@ import quadcone_gym
 from quadcone_gym import _core, artifacts
 from quadcone_gym.sb3 import QuadConeSB3VecEnv
 
-from cli import file_error, parse_env_kwargs
+from cli import file_error, parse_env_kwargs, spec_kwargs
 
 HERE = Path(__file__).resolve().parent
 MODES = tuple(_core.MODES)
@@ -123,11 +122,6 @@ def env_settings(env_id: str, yaml_kwargs: dict[str, Any], mode: str | None,
     kwargs.update(cli_kwargs)
     env = QuadConeSB3VecEnv(1, max_episode_steps=MAX_EPISODE_STEPS, **spec_kwargs(env_id, kwargs))
     return kwargs, str(env._core.mode)
-
-
-def spec_kwargs(env_id: str, env_kwargs: dict[str, Any]) -> dict[str, Any]:
-    """The keyword arguments of the registered ``env_id`` (its preset) with ``env_kwargs`` over them."""
-    return {**gym.spec(env_id).kwargs, **env_kwargs}
 
 
 def parse_policy_kwargs(value: Any) -> dict[str, Any]:
