@@ -26,6 +26,8 @@ from typing import Any
 
 import numpy as np
 
+from quadcone_gym import artifacts
+
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 
@@ -107,8 +109,8 @@ def main(argv: list[str] | None = None) -> int:
             f", {budget}, success at QuadCone-v1's defaults on reset seeds 1000-{999 + args.episodes} per "
             "fault pattern (docs/EVALUATION.md).\n\n" + table(runs, committed))
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(text)
-    (args.out.with_suffix(".json")).write_text(json.dumps(
+    artifacts.atomic_write_text(args.out, text)
+    artifacts.atomic_write_text(args.out.with_suffix(".json"), json.dumps(
         [{"seed": r["seed"], "model": r["model"], "training_command": r["training"].get("command"),
           "wall_time_s": r["training"].get("wall_time_s"),
           "success": {x["pattern"]: x["success_rate"] for x in r["result"]["rows"]}} for r in runs], indent=1))
