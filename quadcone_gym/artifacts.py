@@ -43,7 +43,7 @@ import pickle
 import re
 import secrets
 import zipfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -197,9 +197,10 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
     atomic_write_bytes(path, text.encode("utf-8"))
 
 
-def atomic_write_json(path: str | os.PathLike[str], obj: Any, indent: int | None = 2) -> None:
-    """`atomic_write_bytes` of ``obj`` as JSON, with a final newline."""
-    atomic_write_text(path, json.dumps(obj, indent=indent) + "\n")
+def atomic_write_json(path: str | os.PathLike[str], obj: Any, indent: int | None = 2,
+                      default: Callable[[Any], Any] | None = None) -> None:
+    """`atomic_write_bytes` of ``obj`` as JSON, with a final newline; ``default`` as in `json.dumps`."""
+    atomic_write_text(path, json.dumps(obj, indent=indent, default=default) + "\n")
 
 
 def _write_all(items: list[tuple[Path, bytes]]) -> None:

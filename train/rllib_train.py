@@ -82,7 +82,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv, VectorWrapper
 from numpy.typing import NDArray
 
 import quadcone_gym
-from quadcone_gym import _core
+from quadcone_gym import _core, artifacts
 
 import cli
 import evaluate  # train/evaluate.py: numpy, gymnasium and quadcone_gym only (no stable-baselines3)
@@ -391,11 +391,10 @@ def summary_table(result: dict[str, Any]) -> str:
 
 
 def write_json(path: Path, data: Any) -> None:
-    """Writes ``data`` as JSON atomically (a temporary file renamed into place)."""
+    """Writes ``data`` as JSON atomically (`quadcone_gym.artifacts.atomic_write_json`), numpy values and paths
+    as plain JSON."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    tmp.write_text(json.dumps(data, indent=2, default=_json_default) + "\n")
-    tmp.replace(path)
+    artifacts.atomic_write_json(path, data, default=_json_default)
 
 
 def _json_default(value: Any) -> Any:
