@@ -8,13 +8,14 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn, VecEnvWrapper
 
 from . import _core
 from ._validate import as_real_array, check_count
 from .envs.quadcone import CoreOwner, action_space, concurrent_use, observation_space, open_loop_actions
 
-__all__ = ["QuadConeSB3VecEnv"]
+__all__ = ["ActionRatePenalty", "Curriculum", "QuadConeSB3VecEnv"]
 
 
 class QuadConeSB3VecEnv(CoreOwner, VecEnv):
@@ -43,6 +44,10 @@ class QuadConeSB3VecEnv(CoreOwner, VecEnv):
         self._actions: np.ndarray | None = None
         self._rng = np.random.default_rng()
         self._seeded = False
+        self._control_dt = float(self._core.control_dt)
+
+    def _rebuilt(self, kwargs: dict[str, Any]) -> None:
+        self.kwargs.update(kwargs)
         self._control_dt = float(self._core.control_dt)
 
     def reset(self) -> np.ndarray:
@@ -164,3 +169,65 @@ class ActionRatePenalty(VecEnvWrapper):
         for i, info in enumerate(infos):
             info["action_rate"] = float(change[i])
         return obs, (reward - self.weight * change).astype(np.float32), done, infos
+
+
+class Curriculum(BaseCallback):
+    """A training curriculum over the env's keyword arguments, as a stable-baselines3 callback (the
+    ``callback`` key of an rl-zoo3 / ``train/train.py`` hyperparameter file).
+
+    ``phases`` is a list of ``{"from_step": N, "env_kwargs": {...}}`` with increasing ``from_step``. At the
+    first update boundary at or after env step N, the training env is rebuilt with the phase's
+    ``env_kwargs`` over those in use (``reconfigure``: over the YAML's, then over the earlier phases'), and
+    every sub-env is reset. The episodes in flight are cut there; the rollout that ended before has already
+    bootstrapped them from their value estimates. The sub-envs are then reseeded with
+    ``1_000_000 * (phase + 1) + seed`` (the model's seed, or 0), i.e. away from the evaluation seeds, so that
+    a run stays reproducible. A resumed run past N applies the phases it has passed at its first rollout.
+
+    Works on `QuadConeSB3VecEnv` and on SB3's own vector envs of `QuadConeEnv` (as rl-zoo3 builds them),
+    under any VecEnvWrapper (VecNormalize, VecMonitor, `ActionRatePenalty`)."""
+
+    SEED_BLOCK = 1_000_000
+
+    def __init__(self, phases: Sequence[dict[str, Any]], verbose: int = 0) -> None:
+        super().__init__(verbose)
+        if not isinstance(phases, (list, tuple)) or not phases:
+            raise ValueError(f"phases must be a non-empty list of {{from_step, env_kwargs}} mappings, got {phases!r}")
+        self.phases: list[dict[str, Any]] = []
+        last = -1
+        for k, p in enumerate(phases):
+            if not isinstance(p, dict) or set(p) != {"from_step", "env_kwargs"}:
+                raise ValueError(f"phases[{k}] must be a mapping with the keys from_step and env_kwargs, got {p!r}")
+            step, kwargs = p["from_step"], p["env_kwargs"]
+            if isinstance(step, bool) or not isinstance(step, int) or step <= last:
+                raise ValueError(f"phases[{k}].from_step must be an integer above {last} (increasing), got {step!r}")
+            if not isinstance(kwargs, dict):
+                raise ValueError(f"phases[{k}].env_kwargs must be a mapping, got {kwargs!r}")
+            self.phases.append({"from_step": step, "env_kwargs": dict(kwargs)})
+            last = step
+        self.phase = -1
+
+    def _on_rollout_start(self) -> None:
+        due = [k for k, p in enumerate(self.phases) if p["from_step"] <= self.model.num_timesteps]
+        if due and due[-1] > self.phase:
+            self._enter(due[-1])
+
+    def _enter(self, phase: int) -> None:
+        env = self.training_env
+        base = env.unwrapped
+        for k in range(self.phase + 1, phase + 1):
+            kwargs = self.phases[k]["env_kwargs"]
+            if isinstance(base, CoreOwner):
+                base.reconfigure(**kwargs)
+            else:
+                base.env_method("reconfigure", **kwargs)
+        seed = self.SEED_BLOCK * (phase + 1) + int(self.model.seed or 0)
+        env.seed(seed)
+        self.model._last_obs = env.reset()  # type: ignore[assignment]
+        self.model._last_episode_starts = np.ones(env.num_envs, dtype=bool)
+        self.phase = phase
+        self.logger.record("curriculum/phase", phase)
+        if self.verbose:
+            print(f"curriculum: phase {phase} from step {self.model.num_timesteps}: {self.phases[phase]['env_kwargs']}")
+
+    def _on_step(self) -> bool:
+        return True

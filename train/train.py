@@ -5,7 +5,9 @@ top-level key is the env id (``--env`` picks one when the file has several), and
 the env's keyword arguments, as rl-zoo3 reads them. ``--mode M`` sets ``mode=M`` over the YAML's, and
 ``--env-kwargs key=value ...`` sets any keyword over both (values are YAML: ``--env-kwargs
 failed_rotors=[1,3] gust_max=0.25``). The run's env id and keyword arguments are recorded in
-``training.json``. By default the run is
+``training.json``. As in rl-zoo3, ``vec_env_wrapper`` names VecEnvWrapper classes for the training env (e.g.
+`quadcone_gym.sb3.ActionRatePenalty`) and ``callback`` callbacks for the training (e.g. the curriculum
+`quadcone_gym.sb3.Curriculum`), each a class name or ``{name: {keyword: value}}``. By default the run is
 short (``--timesteps 20000``) so that the whole loop (training, periodic evaluation, checkpoints,
 saving) finishes in a couple of minutes; ``--full-budget`` uses the YAML ``n_timesteps`` instead, the
 budget of the committed models under ``models/``.
@@ -79,7 +81,7 @@ MAX_EPISODE_STEPS = _core.EPISODE_STEPS
 RESERVED_SEEDS = range(1000, 1100)
 #: Keys of the YAML file that are not PPO constructor arguments.
 NON_PPO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "normalize_kwargs", "env_kwargs",
-                "vec_env_wrapper")
+                "vec_env_wrapper", "callback")
 #: Options that may accompany --resume: they concern this process, not the run.
 RESUME_OPTIONS = ("--resume", "--no-progress-bar", "--verbose", "--torch-threads", "--device")
 
@@ -110,6 +112,12 @@ def load_entry(path: Path, env_id: str | None = None) -> tuple[str, dict[str, An
 def load_hyperparams(path: Path, env_id: str | None = None) -> dict[str, Any]:
     """The hyperparameters of one entry of an rl-zoo3-style YAML file (`load_entry`)."""
     return load_entry(path, env_id)[1]
+
+
+def hyperparams_record(hp: dict[str, Any]) -> dict[str, Any]:
+    """The hyperparameters as ``training.json`` records them (values other than numbers, strings and None
+    as their repr), so that a run can be matched against its file."""
+    return {k: (v if isinstance(v, (int, float, str, bool, type(None))) else repr(v)) for k, v in hp.items()}
 
 
 def env_settings(env_id: str, yaml_kwargs: dict[str, Any], mode: str | None,
@@ -179,17 +187,17 @@ def segment_seed(seed: int, n_envs: int, segment: int) -> int:
     return first
 
 
-def vec_env_wrappers(value: Any) -> list[tuple[type, dict[str, Any]]]:
-    """rl-zoo3's ``vec_env_wrapper``: a class name, or a list of class names and one-key mappings from a
-    class name to its keyword arguments, e.g. ``[{quadcone_gym.sb3.ActionRatePenalty: {weight: 0.5}}]``;
-    each must name a stable-baselines3 VecEnvWrapper."""
+def yaml_classes(value: Any, key: str, base: type) -> list[tuple[type, dict[str, Any]]]:
+    """An rl-zoo3 list of classes (``vec_env_wrapper``, ``callback``): a class name, or a list of class names
+    and one-key mappings from a class name to its keyword arguments, e.g.
+    ``[{quadcone_gym.sb3.ActionRatePenalty: {weight: 0.5}}]``; each must name a subclass of ``base``."""
     if value is None:
         return []
     out = []
     for item in value if isinstance(value, list) else [value]:
         if isinstance(item, dict):
             if len(item) != 1:
-                raise ValueError(f"vec_env_wrapper: expected one class name per entry, got {item!r}")
+                raise ValueError(f"{key}: expected one class name per entry, got {item!r}")
             name, kwargs = next(iter(item.items()))
         else:
             name, kwargs = item, {}
@@ -197,11 +205,22 @@ def vec_env_wrappers(value: Any) -> list[tuple[type, dict[str, Any]]]:
         try:
             cls = getattr(importlib.import_module(module), attr) if module else None
         except ImportError as exc:
-            raise ValueError(f"vec_env_wrapper: cannot import {name!r} ({exc})") from exc
-        if not (isinstance(cls, type) and issubclass(cls, VecEnvWrapper)):
-            raise ValueError(f"vec_env_wrapper: {name!r} is not a stable-baselines3 VecEnvWrapper class")
+            raise ValueError(f"{key}: cannot import {name!r} ({exc})") from exc
+        if not (isinstance(cls, type) and issubclass(cls, base)):
+            raise ValueError(f"{key}: {name!r} is not a stable-baselines3 {base.__name__} class")
         out.append((cls, dict(kwargs or {})))
     return out
+
+
+def vec_env_wrappers(value: Any) -> list[tuple[type, dict[str, Any]]]:
+    """rl-zoo3's ``vec_env_wrapper`` (`yaml_classes`): VecEnvWrapper classes and their keyword arguments."""
+    return yaml_classes(value, "vec_env_wrapper", VecEnvWrapper)
+
+
+def yaml_callbacks(value: Any) -> list[BaseCallback]:
+    """rl-zoo3's ``callback`` (`yaml_classes`): the callbacks it names, built with their keyword arguments
+    (e.g. `quadcone_gym.sb3.Curriculum`)."""
+    return [cls(**kwargs) for cls, kwargs in yaml_classes(value, "callback", BaseCallback)]
 
 
 def make_vec_env(env_id: str, env_kwargs: dict[str, Any], n_envs: int, seed: int,
@@ -503,7 +522,7 @@ def main(argv: list[str] | None = None) -> int:
             except ValueError as exc:
                 parser.error(f"{flag}: {exc}")
     ppo_kwargs, normalize, norm_kwargs = ppo_arguments(hp, n_envs)
-    hp_record = {k: (v if isinstance(v, (int, float, str, bool, type(None))) else repr(v)) for k, v in hp.items()}
+    hp_record = hyperparams_record(hp)
     if prior_record is not None and prior_record["hyperparams"] != hp_record:
         parser.error(f"--resume: {hp_path} has changed since the run started; restore it to resume")
 
@@ -518,6 +537,7 @@ def main(argv: list[str] | None = None) -> int:
     seed = segment_seed(args.seed, n_envs, segment)
     try:
         wrappers = vec_env_wrappers(hp.get("vec_env_wrapper"))
+        yaml_cbs = yaml_callbacks(hp.get("callback"))
         env: VecEnv = make_vec_env(env_id, env_kwargs, n_envs, seed, wrappers)
     except (TypeError, ValueError) as exc:
         parser.error(f"--hyperparams: {exc}")
@@ -607,7 +627,7 @@ def main(argv: list[str] | None = None) -> int:
 
     saver = RunSaver(record, out, run_dir / "checkpoints", f"ppo_{mode}", int(data["start_timesteps"]),
                      args.checkpoint_freq, started)
-    callbacks: list[BaseCallback] = [saver]
+    callbacks: list[BaseCallback] = [*yaml_cbs, saver]
     if args.eval_freq > 0:
         eval_env: VecEnv = make_vec_env(env_id, env_kwargs, 1, args.eval_seed)
         if normalize:

@@ -62,6 +62,35 @@ class CoreOwner:
         self._core = make_core(num_envs, num_threads, max_steps, **kwargs)
         self._busy = threading.Lock()
 
+    def reconfigure(self, **kwargs: Any) -> None:
+        """Rebuilds the env with its keyword arguments updated by ``kwargs`` (e.g. a narrower
+        ``motor_tau_range`` in a training curriculum). The core checks them as at construction (the
+        error names the argument); the observation space must stay the same (ValueError otherwise), and
+        the env is left unchanged by a refused call.
+
+        The episodes in flight are discarded: call ``reset()`` before the next step. That reset draws
+        from a new seed (the one passed to it, or one from the env's own generator), since the rebuilt
+        core starts new random streams."""
+        if not self._busy.acquire(False):
+            raise concurrent_use(self, "reconfigure")
+        try:
+            n, threads, max_steps, old = self._core_args
+            merged = {**old, **kwargs}
+            core = make_core(n, threads, max_steps, **merged)
+            before, after = observation_space(self._core), observation_space(core)
+            if before != after:
+                raise ValueError(f"reconfigure: {', '.join(sorted(kwargs))} would change the observation space "
+                                 f"from {before} to {after}; it must stay the same")
+            self._core_args = (n, threads, max_steps, merged)
+            self._core = core
+            self._seeded = False
+            self._rebuilt(kwargs)
+        finally:
+            self._busy.release()
+
+    def _rebuilt(self, kwargs: dict[str, Any]) -> None:
+        """Refreshes what an owner keeps from its core after `reconfigure` changed ``kwargs``."""
+
     def __getstate__(self) -> dict[str, Any]:
         state = dict(self.__dict__)
         state["_core"] = self._core.snapshot()
@@ -249,6 +278,9 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     @property
     def control_dt(self) -> float:
         return float(self._core.control_dt)
+
+    def _rebuilt(self, kwargs: dict[str, Any]) -> None:
+        self.mode = self._core.mode
 
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[NDArray[np.float32], dict[str, Any]]:

@@ -96,6 +96,9 @@ class QuadConeVectorEnv(CoreOwner, VectorEnv[NDArray[np.float32], NDArray[np.flo
         self._seeded = False
         self._renderer: Any = None
 
+    def _rebuilt(self, kwargs: dict[str, Any]) -> None:
+        self._control_dt = float(self._core.control_dt)
+
     def reset(self, *, seed: int | list[int | None] | None = None,
               options: dict[str, Any] | None = None) -> tuple[NDArray[np.float32], dict[str, Any]]:
         """Resets every sub-env (or those of ``options["reset_mask"]``); ``seed`` is an int (sub-env i
