@@ -237,7 +237,8 @@ def test_the_robust_policy_flies_its_reported_success() -> None:
 
 def test_seeds_script_trains_measures_and_tabulates(tmp_path: Path) -> None:
     """train/seeds.py on a tiny budget: each seed trained and measured per fault pattern, the table with
-    the median and the worst seed; a finished run is not trained again."""
+    the median and the worst seed; a finished run is not trained again, unless its hyperparameters have
+    changed since."""
     hp = tmp_path / "hp.yml"
     hp.write_text((ROOT / "train" / "hyperparams" / "robust.yml").read_text().replace("n_envs: 32", "n_envs: 4"))
     out = tmp_path / "seeds.md"
@@ -254,3 +255,8 @@ def test_seeds_script_trains_measures_and_tabulates(tmp_path: Path) -> None:
     r = subprocess.run(cmd, cwd=ROOT, check=True, timeout=300, capture_output=True, text=True)
     assert "train.py" not in r.stdout  # both runs had finished: only measured again
     assert (tmp_path / "runs" / "seed_3" / "model.zip").stat().st_mtime_ns == stamp
+    # A finished run of other hyperparameters is not reused: it is trained again.
+    hp.write_text(hp.read_text().replace("gae_lambda: 0.95", "gae_lambda: 0.9"))
+    r = subprocess.run([*cmd[:5], "3", *cmd[7:]], cwd=ROOT, check=True, timeout=300, capture_output=True, text=True)
+    assert "train.py" in r.stdout and "--seed 3" in r.stdout
+    assert (tmp_path / "runs" / "seed_3" / "model.zip").stat().st_mtime_ns != stamp

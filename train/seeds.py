@@ -2,7 +2,8 @@
 protocol at QuadCone-v1's defaults, one row per fault pattern.
 
 Each seed is trained by ``train/train.py --hyperparams HP --full-budget --seed S`` (``--timesteps N`` for a
-reduced budget) into ``<runs>/seed_<S>``, unless that directory already holds a finished run, and is then
+reduced budget) into ``<runs>/seed_<S>``, unless that directory already holds a finished run of HP's current
+hyperparameters and that budget, and is then
 measured by ``train/evaluate.py --suite --conditions defaults --sweeps none --controllers robust``. The
 table gives each seed's success per fault pattern, the median and the worst seed, and names the seed of
 the committed policy: its seed (from ``--committed``'s ``training.json``) is not trained again, its own
@@ -32,10 +33,26 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 
 
+def finished_run(record: Path, hp: Path, timesteps: int | None) -> dict[str, Any] | None:
+    """The record of a finished run of ``hp``'s current hyperparameters and this budget under ``record``,
+    or None (no run, an unfinished one, or one of other hyperparameters or another budget: trained again)."""
+    if not record.is_file():
+        return None
+    done = dict(json.loads(record.read_text()))
+    import train
+
+    _, entry = train.load_entry(hp)
+    budget = timesteps or int(entry["n_timesteps"])
+    if (done.get("status") != "finished" or done.get("hyperparams") != train.hyperparams_record(entry)
+            or done.get("timesteps") != budget):
+        return None
+    return done
+
+
 def train_seed(hp: Path, seed: int, out: Path, timesteps: int | None, torch_threads: int) -> dict[str, Any]:
     record = out / "training.json"
-    if record.is_file() and (done := json.loads(record.read_text())).get("status") == "finished":
-        return dict(done)
+    if (done := finished_run(record, hp, timesteps)) is not None:
+        return done
     budget = ["--timesteps", str(timesteps)] if timesteps else ["--full-budget"]
     cmd = [sys.executable, str(HERE / "train.py"), "--hyperparams", str(hp), *budget, "--seed", str(seed),
            "--out", str(out), "--tensorboard-log", "", "--eval-freq", "0", "--no-progress-bar",
