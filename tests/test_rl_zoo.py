@@ -1,8 +1,10 @@
-"""rl-zoo3 reads the hyperparameter files as train.py does: the env id, the env_kwargs (the mode) and the
-vec_env_wrapper. Before, rotor_loss.yml silently trained the healthy mode under rl-zoo3."""
+"""rl-zoo3 reads the hyperparameter files as train.py does: the env id, the env_kwargs (the mode), the
+vec_env_wrapper and the callback (the curriculum). Before, rotor_loss.yml silently trained the healthy mode
+under rl-zoo3."""
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -20,8 +22,11 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_rl_zoo3_trains_the_yaml_s_env_and_mode(conf: str, env_id: str, mode: str, tmp_path: Path) -> None:
     hp = tmp_path / conf
     # A tiny budget: one rollout of 4 envs x 512 steps.
-    hp.write_text((ROOT / "train" / "hyperparams" / conf).read_text().replace("n_envs: 32", "n_envs: 4")
-                  .replace("n_envs: 16", "n_envs: 4"))
+    # The curriculum's phase from the first rollout on, so that rl-zoo3's own vector env is reconfigured.
+    text = (ROOT / "train" / "hyperparams" / conf).read_text().replace("n_envs: 32", "n_envs: 4")
+    text = re.sub(r"        phases:\n          - from_step: \d+", "        verbose: 1\n        phases:\n"
+                  "          - from_step: 0", text.replace("n_envs: 16", "n_envs: 4"))
+    hp.write_text(text)
     r = subprocess.run(
         [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", env_id, "--gym-packages", "quadcone_gym",
          "--conf-file", str(hp), "-n", "1024", "-f", str(tmp_path / "logs"), "--seed", "0", "--eval-freq", "-1",
@@ -35,3 +40,5 @@ def test_rl_zoo3_trains_the_yaml_s_env_and_mode(conf: str, env_id: str, mode: st
     assert (run / f"{env_id}.zip").is_file()
     if conf == "robust.yml":
         assert "quadcone_gym.sb3.ActionRatePenalty" in str(config["vec_env_wrapper"])
+        assert "quadcone_gym.sb3.Curriculum" in str(config["callback"])
+        assert "curriculum: phase 0 from step 0: {'motor_tau_range': [0.03, 0.05]}" in r.stdout, r.stdout
