@@ -141,3 +141,17 @@ def test_train_py_reads_the_yaml_callback_entry() -> None:
     assert train.yaml_callbacks(None) == []
     with pytest.raises(ValueError, match="callback: 'quadcone_gym.sb3.QuadConeSB3VecEnv' is not a stable-baselines3"):
         train.yaml_callbacks("quadcone_gym.sb3.QuadConeSB3VecEnv")
+
+
+def test_a_resumed_run_past_the_switch_enters_the_phase_at_its_first_rollout() -> None:
+    """As train.py --resume continues a saved run: the step counter is already past from_step, so the
+    phase is applied before the first rollout of the new segment."""
+    base = QuadConeSB3VecEnv(4, preset="v1")
+    base.seed(0)
+    model = tiny_ppo(VecNormalize(base))
+    model.learn(256)
+    assert base._core.config()["motor_tau_range"] == (0.01, 0.05)
+    curriculum = Curriculum([{"from_step": 100, "env_kwargs": {"motor_tau_range": [0.045, 0.05]}}])
+    model.learn(256, reset_num_timesteps=False, callback=curriculum)
+    assert curriculum.phase == 0 and model.num_timesteps == 512
+    assert base._core.config()["motor_tau_range"] == (0.045, 0.05)
