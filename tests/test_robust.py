@@ -235,6 +235,17 @@ def test_the_robust_policy_flies_its_reported_success() -> None:
         assert success >= 0.8 * row["success_rate"], (pattern, success, row["success_rate"])
 
 
+def test_seeds_script_takes_the_committed_run_only_for_its_own_hyperparameters(tmp_path: Path) -> None:
+    seeds = load_module("seeds")
+    record, hp = ROOT / "models" / "robust" / "training.json", ROOT / "train" / "hyperparams" / "robust.yml"
+    assert seeds.finished_run(record, hp, None)["seed"] == 0
+    assert seeds.finished_run(record, hp, 1024) is None  # another budget
+    other = tmp_path / "robust.yml"
+    other.write_text(hp.read_text().replace("gae_lambda: 0.95", "gae_lambda: 0.9"))
+    assert seeds.finished_run(record, other, None) is None
+    assert seeds.finished_run(tmp_path / "none" / "training.json", hp, None) is None
+
+
 def test_seeds_script_trains_measures_and_tabulates(tmp_path: Path) -> None:
     """train/seeds.py on a tiny budget: each seed trained and measured per fault pattern, the table with
     the median and the worst seed; a finished run is not trained again, unless its hyperparameters have

@@ -3,12 +3,11 @@ protocol at QuadCone-v1's defaults, one row per fault pattern.
 
 Each seed is trained by ``train/train.py --hyperparams HP --full-budget --seed S`` (``--timesteps N`` for a
 reduced budget) into ``<runs>/seed_<S>``, unless that directory already holds a finished run of HP's current
-hyperparameters and that budget, and is then
-measured by ``train/evaluate.py --suite --conditions defaults --sweeps none --controllers robust``. The
-table gives each seed's success per fault pattern, the median and the worst seed, and names the seed of
-the committed policy: its seed (from ``--committed``'s ``training.json``) is not trained again, its own
-run is measured. Runs one after another: nothing else should run meanwhile when the wall times are to be
-quoted.
+hyperparameters and that budget, and is then measured by ``train/evaluate.py --suite --conditions defaults
+--sweeps none --controllers robust``. The table gives each seed's success per fault pattern, the median and the
+worst seed, and names the seed of the committed policy: its seed (from ``--committed``'s ``training.json``,
+when that records a finished run of HP's hyperparameters at the full budget) is not trained again, its own run
+is measured. Runs one after another: nothing else should run meanwhile when the wall times are to be quoted.
 
 Example::
 
@@ -102,17 +101,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--doc", type=Path, default=None,
                     help="refill this Markdown file's block quoting --out (e.g. docs/robust_policy.md)")
     args = ap.parse_args(argv)
-    committed_record = args.committed / "training.json"
-    committed = None
-    if committed_record.is_file():
-        rec = json.loads(committed_record.read_text())
-        if Path(rec.get("hyperparams_file", "")).name == args.hyperparams.name:
-            committed = int(rec["seed"])
+    # The committed policy stands for its seed only if it is a finished run of this file at its full budget.
+    committed_run = finished_run(args.committed / "training.json", args.hyperparams, None)
+    committed = int(committed_run["seed"]) if committed_run is not None else None
     runs = []
     for seed in args.seeds:
-        if seed == committed:
+        if committed_run is not None and seed == committed:
             model_dir = args.committed
-            training = json.loads(committed_record.read_text())
+            training = committed_run
         else:
             model_dir = args.runs / f"seed_{seed}"
             training = train_seed(args.hyperparams, seed, model_dir, args.timesteps, args.torch_threads)
