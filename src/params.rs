@@ -20,23 +20,109 @@ pub enum Error {
     },
     /// An unknown keyword argument (a `TypeError` in Python, as for any function).
     Unknown { name: String, allowed: String },
+    /// The memory for `field` = `value` could not be allocated (a `MemoryError` in Python).
+    Memory { field: String, value: String, bytes: usize },
 }
 
 impl Error {
-    pub fn invalid(field: impl Into<String>, value: impl fmt::Display, allowed: impl Into<String>) -> Self {
+    pub fn invalid(field: impl Into<String>, value: impl Shown, allowed: impl Into<String>) -> Self {
         Error::Invalid {
             field: field.into(),
-            value: value.to_string(),
+            value: value.shown(),
             allowed: allowed.into(),
+        }
+    }
+
+    /// The allocation for `field` = `value` failed (a `MemoryError` in Python).
+    pub fn memory(field: impl Into<String>, value: impl fmt::Display, bytes: usize) -> Self {
+        Error::Memory {
+            field: field.into(),
+            value: value.to_string(),
+            bytes,
         }
     }
 }
 
 impl Error {
-    pub fn type_error(field: impl Into<String>, value: impl fmt::Display, expected: &str) -> Self {
+    /// The argument or field the error names.
+    pub fn field(&self) -> &str {
+        match self {
+            Error::Invalid { field, .. } | Error::Type { field, .. } | Error::Memory { field, .. } => field,
+            Error::Unknown { name, .. } => name,
+        }
+    }
+}
+
+/// A float as Python's `repr` shows it: the shortest digits that round-trip, with an exponent outside
+/// [1e-4, 1e16) (so that 1e300 is not printed as 301 digits).
+pub fn num(x: f64) -> String {
+    let a = x.abs();
+    if a == 0.0 || !a.is_finite() || (1e-4..1e16).contains(&a) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// Checks a (low, high) range: finite, `0 <= low <= high` (`0 < low` when `positive`).
+pub fn check_range(name: &str, (lo, hi): (f64, f64), positive: bool) -> Result<(), Error> {
+    let low_ok = if positive { 0.0 < lo } else { 0.0 <= lo };
+    if !(lo.is_finite() && hi.is_finite() && low_ok && lo <= hi) {
+        let rule = if positive { "0 < low" } else { "0 <= low" };
+        return Err(Error::invalid(
+            name,
+            format!("({}, {})", num(lo), num(hi)),
+            format!("must be (low, high) with {rule} <= high, finite"),
+        ));
+    }
+    Ok(())
+}
+
+/// A value as an error message shows it: floats in the short form of [`num`], the rest as displayed.
+pub trait Shown {
+    fn shown(&self) -> String;
+}
+
+impl Shown for f64 {
+    fn shown(&self) -> String {
+        num(*self)
+    }
+}
+
+impl Shown for str {
+    fn shown(&self) -> String {
+        self.to_string()
+    }
+}
+
+impl Shown for String {
+    fn shown(&self) -> String {
+        self.clone()
+    }
+}
+
+macro_rules! shown_as_displayed {
+    ($($t:ty),*) => {$(
+        impl Shown for $t {
+            fn shown(&self) -> String {
+                self.to_string()
+            }
+        }
+    )*};
+}
+shown_as_displayed!(usize, u32, u64, i64);
+
+impl<T: Shown + ?Sized> Shown for &T {
+    fn shown(&self) -> String {
+        (**self).shown()
+    }
+}
+
+impl Error {
+    pub fn type_error(field: impl Into<String>, value: impl Shown, expected: &str) -> Self {
         Error::Type {
             field: field.into(),
-            value: value.to_string(),
+            value: value.shown(),
             expected: expected.to_string(),
         }
     }
@@ -49,7 +135,15 @@ impl fmt::Display for Error {
                 write!(f, "{field} = {value} is invalid: {allowed}")
             }
             Error::Type { field, value, expected } => write!(f, "{field} must be {expected}, got {value}"),
-            Error::Unknown { name, allowed } => write!(f, "unknown keyword argument {name:?}; allowed: {allowed}"),
+            // Python's own wording for an unknown keyword, which clients match (TorchRL drops `frameskip` on it).
+            Error::Unknown { name, allowed } => {
+                write!(f, "got an unexpected keyword argument '{name}'; allowed: {allowed}")
+            }
+            Error::Memory { field, value, bytes } => write!(
+                f,
+                "{field} = {value} needs {:.1} GB of memory, which could not be allocated",
+                *bytes as f64 / 1e9
+            ),
         }
     }
 }

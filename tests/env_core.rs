@@ -635,7 +635,7 @@ fn same_step_autoreset_keeps_the_final_observation_apart() {
 
 #[test]
 fn snapshots_restore_and_continue_bitwise() {
-    let mut c = EnvCore::new(config_with(Mode::FaultInjection, (0.05, 0.3), 12), 3, 1).unwrap();
+    let mut c = EnvCore::new(config_with(Mode::FaultInjection, (0.05, 0.11), 12), 3, 1).unwrap();
     for i in 0..3 {
         c.seed(i, 100 + i as u64);
         c.reset(i, true);
@@ -652,7 +652,7 @@ fn snapshots_restore_and_continue_bitwise() {
             .filter(|s| s.out.truncated && !s.out.terminated)
             .count();
         let w = c.snapshot();
-        let mut probe = EnvCore::new(config_with(Mode::FaultInjection, (0.05, 0.3), 12), 3, 1).unwrap();
+        let mut probe = EnvCore::new(config_with(Mode::FaultInjection, (0.05, 0.11), 12), 3, 1).unwrap();
         probe.restore(&w).unwrap();
         assert_eq!(probe.snapshot(), w, "step {t}");
         for (a, b) in probe.slots().iter().zip(c.slots()) {
@@ -683,7 +683,7 @@ fn snapshots_restore_and_continue_bitwise() {
     }
     assert!(truncations > 0);
     let words = c.snapshot();
-    let mut copy = EnvCore::new(config_with(Mode::FaultInjection, (0.05, 0.3), 12), 3, 1).unwrap();
+    let mut copy = EnvCore::new(config_with(Mode::FaultInjection, (0.05, 0.11), 12), 3, 1).unwrap();
     copy.restore(&words).unwrap();
     assert_eq!(copy.snapshot(), words);
     for t in 15..40 {

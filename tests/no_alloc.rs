@@ -80,7 +80,7 @@ fn env_core_stepping_allocates_nothing() {
     for cfg in configs {
         let mode = cfg.mode;
         let cfg = EnvConfig {
-            fault_window: (0.1, 0.5),
+            fault_window: (0.1, 0.45),
             max_steps: 50,
             ..cfg
         };

@@ -440,3 +440,49 @@ fn invalid_parameters_name_the_field() {
         assert!(err.starts_with(field), "{err}");
     }
 }
+
+/// A rotor spinning about its own axis carries I_R,axial·ϖ along that axis, whatever its transverse
+/// inertia; a body turning about an axis across a stopped rotor adds I_R,transverse per rotor.
+#[test]
+fn rotor_momentum_is_axial_inertia_times_the_spin_along_the_rotor_axis() {
+    let ra = 2.0e-5;
+    let speed = 500.0;
+    let mut spinning = rest_state();
+    spinning[CONE_ANGLE..CONE_ANGLE + 4].copy_from_slice(&HOVER_CONE_ANGLES);
+    spinning[ROTOR_RATE] = speed;
+    let mut turning = rest_state();
+    turning[CONE_ANGLE..CONE_ANGLE + 4].copy_from_slice(&HOVER_CONE_ANGLES);
+    turning[RATES] = 1.0;
+    let base = |rt: f64| Params {
+        rotor_inertia_axial: ra,
+        rotor_inertia_transverse: rt,
+        ..Params::default()
+    };
+    for rt in [0.0, 0.5 * ra, 0.9 * ra] {
+        let m = Model::new(base(rt)).unwrap();
+        let h = m.angular_momentum_body(&spinning);
+        let axis = m.rotor_axis(0, spinning[CONE_ANGLE]);
+        assert!(
+            (h.norm() - ra * speed).abs() < 1e-12 * ra * speed,
+            "rt = {rt}: |H| = {}",
+            h.norm()
+        );
+        assert!(
+            (h.normalize().dot(&axis).abs() - 1.0).abs() < 1e-12,
+            "rt = {rt}: H not along Z_R1"
+        );
+        // Turning about X_B with every motor stopped: body, cones and rotors; the rotors add
+        // rt + (ra − rt)(z·x)² each, so raising rt from 0 adds 4·rt·(1 − (z·x)²) in all.
+        let h0 = Model::new(base(0.0)).unwrap().angular_momentum_body(&turning);
+        let h1 = m.angular_momentum_body(&turning);
+        let expected: f64 = (0..4)
+            .map(|k| rt * (1.0 - m.rotor_axis(k, turning[CONE_ANGLE + k]).x.powi(2)))
+            .sum();
+        assert!(
+            (h1.x - h0.x - expected).abs() < 1e-15,
+            "rt = {rt}: {} vs {}",
+            h1.x - h0.x,
+            expected
+        );
+    }
+}

@@ -3,18 +3,22 @@
 //! checked here, once) and its validation.
 
 use crate::analysis::{fault_hover_cone_rate, hover_rotor_rates};
-use crate::params::{Error, Params, SCALAR_FIELDS};
+use crate::params::{check_range, num, Error, Params, Shown, SCALAR_FIELDS};
 
 use super::delay::MAX_DELAY_CONTROL_STEPS;
-use super::disturbances::Disturbances;
+use super::disturbances::{Disturbances, MAX_GUSTS};
 use super::faults::{FailedRotors, Faults};
 use super::layout::ObservationLayout;
+use super::observe::DIVERGENCE_BOUND;
 use super::randomize::Randomization;
 use super::sensors::{Sensors, SENSOR_GROUPS};
 
 /// Episode length of the registered envs, in control steps (10 s at 100 Hz); the core itself truncates at
 /// `max_steps`, which the Python envs set from it.
 pub const EPISODE_STEPS: u32 = 1000;
+
+/// Most physics steps per control step.
+pub const MAX_SUBSTEPS: usize = 10_000;
 
 /// Rotor-motor schedule of the task: when the faults of [`Faults`] strike.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -158,6 +162,8 @@ pub enum Value {
     None,
     Bool(bool),
     Int(i64),
+    /// An int beyond the range of `i64`, as its decimal digits.
+    BigInt(String),
     Float(f64),
     Text(String),
     List(Vec<Value>),
@@ -169,7 +175,8 @@ impl std::fmt::Display for Value {
             Value::None => write!(f, "None"),
             Value::Bool(b) => write!(f, "{}", if *b { "True" } else { "False" }),
             Value::Int(i) => write!(f, "{i}"),
-            Value::Float(x) => write!(f, "{x}"),
+            Value::BigInt(digits) => write!(f, "{digits}"),
+            Value::Float(x) => write!(f, "{}", num(*x)),
             Value::Text(s) => write!(f, "{s:?}"),
             Value::List(v) => {
                 write!(f, "(")?;
@@ -185,9 +192,17 @@ impl std::fmt::Display for Value {
     }
 }
 
+impl Shown for Value {
+    fn shown(&self) -> String {
+        self.to_string()
+    }
+}
+
 fn real(name: &str, v: &Value) -> Result<f64, Error> {
     match v {
         Value::Int(i) => Ok(*i as f64),
+        // Decimal digits always parse (to infinity beyond f64's range, which the range checks refuse).
+        Value::BigInt(digits) => Ok(digits.parse().unwrap_or(f64::INFINITY)),
         Value::Float(x) => Ok(*x),
         _ => Err(Error::type_error(name, v, "a real number")),
     }
@@ -233,10 +248,11 @@ fn text<'a>(name: &str, v: &'a Value) -> Result<&'a str, Error> {
     }
 }
 
-fn count(name: &str, v: &Value) -> Result<usize, Error> {
+/// An int in `min..=max`.
+fn int_in(name: &str, v: &Value, min: i64, max: i64) -> Result<usize, Error> {
     match v {
-        Value::Int(i) if *i >= 0 => Ok(*i as usize),
-        Value::Int(_) => Err(Error::invalid(name, v, "must be >= 0")),
+        Value::Int(i) if (min..=max).contains(i) => Ok(*i as usize),
+        Value::Int(_) | Value::BigInt(_) => Err(Error::invalid(name, v, format!("must be an int in {min}..={max}"))),
         _ => Err(Error::type_error(name, v, "an int")),
     }
 }
@@ -258,15 +274,10 @@ fn arms(name: &str, v: &Value) -> Result<[bool; 4], Error> {
     Ok(set)
 }
 
-fn range(name: &str, v: &Value) -> Result<(f64, f64), Error> {
+/// A (low, high) pair of finite reals with `0 <= low <= high` (`0 < low` when `positive`).
+fn range(name: &str, v: &Value, positive: bool) -> Result<(f64, f64), Error> {
     let [lo, hi] = reals::<2>(name, v)?;
-    if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo <= hi) {
-        return Err(Error::invalid(
-            name,
-            v,
-            "must be (low, high) with 0 <= low <= high, finite",
-        ));
-    }
+    check_range(name, (lo, hi), positive)?;
     Ok((lo, hi))
 }
 
@@ -390,6 +401,37 @@ pub const KEYWORD_DOCS: &[(&str, &str, &str)] = &[
     ("observation", "-", "`\"v0\"` (35 entries) or `\"v1\"` (38)"),
 ];
 
+/// The physics fields that domain randomisation draws per episode, each with its half-width keyword.
+pub const RANDOMIZED: [(&str, &str); 5] = [
+    ("mass", "randomize_mass"),
+    ("body_inertia", "randomize_inertia"),
+    ("k_f", "randomize_k_f"),
+    ("k_m", "randomize_k_m"),
+    ("arm_length", "randomize_arm_length"),
+];
+
+/// How keywords that act on the same quantity combine (docs/SCENARIO.md lists these): a keyword the
+/// caller passes is applied, or the call is refused naming both keywords.
+pub const PRECEDENCE: &[(&str, &str, &str)] = &[
+    (
+        "motor_tau, cone_motor_tau, rotor_motor_tau",
+        "motor_tau_range",
+        "a time constant given alone switches the preset's draw off; given with a range: refused; \
+         motor_tau_range=None switches the draw off",
+    ),
+    (
+        "mass, body_inertia, k_f, k_m, arm_length",
+        "randomize_mass, randomize_inertia, randomize_k_f, randomize_k_m, randomize_arm_length",
+        "a nominal value given alone switches the preset's draw of that quantity off; given with its \
+         half-width: drawn around the given value",
+    ),
+    (
+        "failed_rotors",
+        "fault_pattern_weights",
+        "the weights apply only to failed_rotors='random'; weights with any other fault set: refused",
+    ),
+];
+
 impl EnvConfig {
     /// The realistic preset of `QuadCone-v1` (see the Python env's docstring for the figures' sources):
     /// a random fault pattern at the start or mid-flight, motor lag drawn in [10, 50] ms,
@@ -433,7 +475,8 @@ impl EnvConfig {
     }
 
     /// Builds a configuration from keyword arguments: `preset` first (default v0), then every other
-    /// keyword in order, then [`EnvConfig::validated`]. `None` values keep the preset's.
+    /// keyword in order, then the precedence rules of [`PRECEDENCE`], then [`EnvConfig::validated`].
+    /// `None` keeps the preset's value, except for `motor_tau_range`, where it switches the draw off.
     pub fn from_keywords<'a>(items: impl IntoIterator<Item = (&'a str, &'a Value)> + Clone) -> Result<Self, Error> {
         let mut cfg = EnvConfig::default();
         for (name, v) in items.clone() {
@@ -447,12 +490,55 @@ impl EnvConfig {
                 cfg.set(name, v)?;
             }
         }
-        for (name, v) in items {
+        for (name, v) in items.clone() {
             if name != "preset" && name != "motor_tau" {
                 cfg.set(name, v)?;
             }
         }
+        let given = |key: &str| items.clone().into_iter().any(|(k, v)| k == key && *v != Value::None);
+        let passed = |key: &str| items.clone().into_iter().any(|(k, _)| k == key);
+        cfg.apply_precedence(given, passed)?;
         cfg.validated()
+    }
+
+    /// The rules of [`PRECEDENCE`]: a keyword the caller gave is applied over the preset's value of the
+    /// keyword it competes with, and giving both is refused where they cannot both apply. `given(k)`: `k`
+    /// was passed with a value other than None; `passed(k)`: `k` was passed at all.
+    fn apply_precedence(&mut self, given: impl Fn(&str) -> bool, passed: impl Fn(&str) -> bool) -> Result<(), Error> {
+        let taus = ["motor_tau", "cone_motor_tau", "rotor_motor_tau"];
+        if let Some(tau) = taus.into_iter().find(|k| given(k)) {
+            if given("motor_tau_range") {
+                return Err(Error::invalid(
+                    "motor_tau_range",
+                    self.get("motor_tau_range").unwrap_or(Value::None),
+                    format!(
+                        "cannot be combined with {tau} = {}: the range draws both time constants per episode; \
+                         pass one of the two (motor_tau_range=None switches the draw off)",
+                        self.get(tau).unwrap_or(Value::None)
+                    ),
+                ));
+            }
+            self.actuators.motor_tau_range = None;
+        }
+        if passed("motor_tau_range") && !given("motor_tau_range") {
+            self.actuators.motor_tau_range = None;
+        }
+        for (nominal, width) in RANDOMIZED {
+            if given(nominal) && !passed(width) {
+                self.set(width, &Value::Float(0.0))?;
+            }
+        }
+        if given("fault_pattern_weights") && self.faults.failed_rotors != FailedRotors::Random {
+            return Err(Error::invalid(
+                "fault_pattern_weights",
+                self.get("fault_pattern_weights").unwrap_or(Value::None),
+                format!(
+                    "applies only with failed_rotors='random', and failed_rotors is {}",
+                    self.get("failed_rotors").unwrap_or(Value::None)
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// Sets one keyword argument (a physics field of [`Params`] or one of [`KEYWORD_DOCS`]). An unknown name
@@ -497,13 +583,7 @@ impl EnvConfig {
             "fault_at_start_probability" => self.fault_at_start_probability = real(name, v)?,
             "terminate_distance" => self.terminate_distance = real(name, v)?,
             "allow_reverse_cone" => self.allow_reverse_cone = boolean(name, v)?,
-            "substeps" => {
-                self.substeps = match v {
-                    Value::Int(i) if *i >= 1 => *i as usize,
-                    Value::Int(_) => return Err(Error::invalid(name, v, "must be an int >= 1")),
-                    _ => return Err(Error::type_error(name, v, "an int")),
-                }
-            }
+            "substeps" => self.substeps = int_in(name, v, 1, MAX_SUBSTEPS as i64)?,
             "observation" => self.observation = ObservationLayout::parse(text(name, v)?)?,
             "failed_rotors" => {
                 self.faults.failed_rotors = match v {
@@ -526,8 +606,9 @@ impl EnvConfig {
             "fault_pattern_weights" => self.faults.pattern_weights = reals::<6>(name, v)?,
             "rotor_effectiveness" => self.faults.rotor_effectiveness = reals::<4>(name, v)?,
             "stuck_cones" => self.faults.stuck_cones = arms(name, v)?,
-            "motor_tau_range" => self.actuators.motor_tau_range = Some(range(name, v)?),
-            "action_delay" => self.actuators.delay_steps = count(name, v)?,
+            "motor_tau_range" => self.actuators.motor_tau_range = Some(range(name, v, false)?),
+            // Bounded by the delay line's length, MAX_DELAY_CONTROL_STEPS · substeps, in `validated`.
+            "action_delay" => self.actuators.delay_steps = int_in(name, v, 0, i64::MAX)?,
             "randomize_mass" => self.randomization.mass = real(name, v)?,
             "randomize_inertia" => self.randomization.inertia = real(name, v)?,
             "randomize_k_f" => self.randomization.k_f = real(name, v)?,
@@ -536,8 +617,8 @@ impl EnvConfig {
             "wind_max" => self.disturbances.wind_max = non_negative(name, v)?,
             "gust_max" => self.disturbances.gust_max = non_negative(name, v)?,
             "gust_moment_max" => self.disturbances.gust_moment_max = non_negative(name, v)?,
-            "gusts" => self.disturbances.gusts = count(name, v)?,
-            "gust_duration" => self.disturbances.gust_duration = range(name, v)?,
+            "gusts" => self.disturbances.gusts = int_in(name, v, 0, MAX_GUSTS as i64)?,
+            "gust_duration" => self.disturbances.gust_duration = range(name, v, true)?,
             "disturbance_horizon" => self.disturbances.horizon = real(name, v)?,
             _ => {
                 let Some(slot) = self.params.scalar_mut(name) else {
@@ -640,6 +721,19 @@ impl EnvConfig {
         let p = &mut self.params;
         let theta_c = fault_hover_cone_rate(p);
         let hover = hover_rotor_rates(p).1;
+        if !(theta_c.is_finite() && hover.is_finite() && theta_c > 0.0 && hover > 0.0) {
+            return Err(Error::invalid(
+                "k_f",
+                p.k_f,
+                format!(
+                    "with mass = {}, gravity = {} and phi = {}, the hover rates of eq. 29 and eq. 32-33 \
+                     (sqrt(m·g / k_f) and up) must be finite and > 0: k_f must be > 0 and m·g / k_f finite",
+                    num(p.mass),
+                    num(p.gravity),
+                    num(p.phi)
+                ),
+            ));
+        }
         p.cone_rate_max = self.cone_rate_max.unwrap_or(2.0 * theta_c);
         p.rotor_rate_max = self.rotor_rate_max.unwrap_or(2.0 * hover);
         p.validate()?;
@@ -657,32 +751,40 @@ impl EnvConfig {
                 format!("must be >= 1.5 x the hover rotor rate {hover:.1} rad/s"),
             ));
         }
+        for (name, v, given) in [
+            ("cone_rate_max", p.cone_rate_max, self.cone_rate_max),
+            ("rotor_rate_max", p.rotor_rate_max, self.rotor_rate_max),
+        ] {
+            if v >= DIVERGENCE_BOUND {
+                let source = if given.is_some() {
+                    String::new()
+                } else {
+                    format!(
+                        " (derived as 2 x the hover rate from mass = {}, gravity = {}, k_f = {}, phi = {})",
+                        num(p.mass),
+                        num(p.gravity),
+                        num(p.k_f),
+                        num(p.phi)
+                    )
+                };
+                return Err(Error::invalid(
+                    name,
+                    v,
+                    format!(
+                        "must be < {DIVERGENCE_BOUND:e} rad/s, the bound beyond which a state counts as \
+                         diverged{source}"
+                    ),
+                ));
+            }
+        }
         self.cone_rate_max = Some(p.cone_rate_max);
         self.rotor_rate_max = Some(p.rotor_rate_max);
-        if self.substeps == 0 || self.substeps > 10_000 {
-            return Err(Error::invalid("substeps", self.substeps, "must be in 1..=10000"));
-        }
-        if self.target.iter().any(|v| !v.is_finite()) {
-            return Err(Error::invalid("target", format!("{:?}", self.target), "must be finite"));
-        }
-        let (t0, t1) = self.fault_window;
-        let control_dt = self.control_dt();
-        if !(t0.is_finite() && t1.is_finite())
-            || t0 < 0.0
-            || t1 < t0
-            || (t1 / control_dt).floor() < (t0 / control_dt).ceil()
-        {
+        self.check_randomized_bounds()?;
+        if self.substeps == 0 || self.substeps > MAX_SUBSTEPS {
             return Err(Error::invalid(
-                "fault_window",
-                format!("({t0}, {t1})"),
-                "must be finite, 0 <= start <= end, and contain a control-step instant",
-            ));
-        }
-        if !(0.0..=1.0).contains(&self.fault_at_start_probability) {
-            return Err(Error::invalid(
-                "fault_at_start_probability",
-                self.fault_at_start_probability,
-                "must lie in [0, 1]",
+                "substeps",
+                self.substeps,
+                format!("must be in 1..={MAX_SUBSTEPS}"),
             ));
         }
         if !self.terminate_distance.is_finite() || self.terminate_distance <= 0.0 {
@@ -692,15 +794,29 @@ impl EnvConfig {
                 "must be finite and > 0",
             ));
         }
+        let reach = self.target.iter().fold(0.0f64, |a, v| a.max(v.abs())) + self.terminate_distance;
+        if self.target.iter().any(|v| !v.is_finite()) || reach >= DIVERGENCE_BOUND {
+            return Err(Error::invalid(
+                "target",
+                Value::List(self.target.iter().map(|v| Value::Float(*v)).collect()),
+                format!(
+                    "must be finite, with each component's magnitude plus terminate_distance ({}) below \
+                     {DIVERGENCE_BOUND:e} m, the bound beyond which a state counts as diverged",
+                    num(self.terminate_distance)
+                ),
+            ));
+        }
+        self.check_fault_window()?;
+        if !(0.0..=1.0).contains(&self.fault_at_start_probability) {
+            return Err(Error::invalid(
+                "fault_at_start_probability",
+                self.fault_at_start_probability,
+                "must lie in [0, 1]",
+            ));
+        }
         self.faults.validate()?;
-        if let Some((lo, hi)) = self.actuators.motor_tau_range {
-            if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo <= hi) {
-                return Err(Error::invalid(
-                    "motor_tau_range",
-                    format!("({lo}, {hi})"),
-                    "must be (low, high) with 0 <= low <= high",
-                ));
-            }
+        if let Some(r) = self.actuators.motor_tau_range {
+            check_range("motor_tau_range", r, false)?;
         }
         let max_delay = MAX_DELAY_CONTROL_STEPS * self.substeps;
         if self.actuators.delay_steps > max_delay {
@@ -717,6 +833,79 @@ impl EnvConfig {
         self.randomization.validate()?;
         self.disturbances.validate()?;
         Ok(self)
+    }
+
+    /// The fault window: finite, ordered, holding a control-step instant, and (with an episode length,
+    /// in `fault_injection` with mid-flight faults) ending inside the episode.
+    fn check_fault_window(&self) -> Result<(), Error> {
+        let (t0, t1) = self.fault_window;
+        let control_dt = self.control_dt();
+        let shown = format!("({}, {})", num(t0), num(t1));
+        if !(t0.is_finite() && t1.is_finite()) || t0 < 0.0 || t1 < t0 {
+            return Err(Error::invalid(
+                "fault_window",
+                shown,
+                "must be finite with 0 <= start <= end",
+            ));
+        }
+        let (first, last) = self.fault_steps();
+        if last < first {
+            return Err(Error::invalid(
+                "fault_window",
+                shown,
+                format!(
+                    "must contain a control-step instant, a multiple of the control period substeps·dt = \
+                     {} x {} = {} s",
+                    self.substeps,
+                    num(self.params.dt),
+                    num(control_dt)
+                ),
+            ));
+        }
+        let mid_flight = self.mode == Mode::FaultInjection && self.fault_at_start_probability < 1.0;
+        if mid_flight && self.max_steps > 0 && last >= self.max_steps as f64 {
+            return Err(Error::invalid(
+                "fault_window",
+                shown,
+                format!(
+                    "must end before the episode does: max_episode_steps = {} control steps of substeps·dt \
+                     = {} x {} s end it at {} s, and a fault drawn later would never strike",
+                    self.max_steps,
+                    self.substeps,
+                    num(self.params.dt),
+                    num(self.max_steps as f64 * control_dt)
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The first and last control steps inside the fault window (as floats, so that no window overflows).
+    pub(super) fn fault_steps(&self) -> (f64, f64) {
+        let dtc = self.control_dt();
+        (
+            (self.fault_window.0 / dtc - 1e-9).ceil(),
+            (self.fault_window.1 / dtc + 1e-9).floor(),
+        )
+    }
+
+    /// Every draw of the randomised parameters is a valid vehicle: both ends of the draws, nominal·(1 ± r),
+    /// pass the checks of the nominal parameters.
+    fn check_randomized_bounds(&self) -> Result<(), Error> {
+        for side in [-1.0, 1.0] {
+            if let Err(e) = self.randomization.bound(&self.params, side).validate() {
+                let (field, width) = RANDOMIZED
+                    .iter()
+                    .find(|(f, _)| e.field().starts_with(f))
+                    .map_or(("a randomised parameter", "randomize_*"), |(f, w)| (*f, *w));
+                return Err(Error::invalid(
+                    width,
+                    self.get(width).unwrap_or(Value::None),
+                    format!("draws {field} around its nominal value to an invalid vehicle: {e}"),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Control period [s].

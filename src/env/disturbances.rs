@@ -8,7 +8,7 @@ use rand::Rng;
 use rand_chacha::ChaCha12Rng;
 
 use crate::model::External;
-use crate::params::Error;
+use crate::params::{check_range, Error};
 
 /// Most gusts per episode.
 pub const MAX_GUSTS: usize = 4;
@@ -64,14 +64,7 @@ impl Disturbances {
         if self.gusts > MAX_GUSTS {
             return Err(Error::invalid("gusts", self.gusts, format!("must be <= {MAX_GUSTS}")));
         }
-        let (lo, hi) = self.gust_duration;
-        if !(lo.is_finite() && hi.is_finite() && 0.0 < lo && lo <= hi) {
-            return Err(Error::invalid(
-                "gust_duration",
-                format!("({lo}, {hi})"),
-                "must be (low, high) with 0 < low <= high",
-            ));
-        }
+        check_range("gust_duration", self.gust_duration, true)?;
         if !(self.horizon.is_finite() && self.horizon > 0.0) {
             return Err(Error::invalid(
                 "disturbance_horizon",

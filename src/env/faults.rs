@@ -6,7 +6,7 @@ use rand_chacha::ChaCha12Rng;
 
 use crate::analysis::clip_admissible;
 use crate::model::Inputs;
-use crate::params::Error;
+use crate::params::{num, Error};
 
 /// The fault-pattern families drawn by `failed_rotors = "random"`, in the order of their weights.
 pub const PATTERN_NAMES: [&str; 6] = ["none", "single", "opposite", "adjacent", "triple", "all"];
@@ -52,12 +52,13 @@ impl Default for Faults {
 impl Faults {
     pub fn validate(&self) -> Result<(), Error> {
         let w = &self.pattern_weights;
-        if w.iter().any(|x| !(x.is_finite() && *x >= 0.0)) || w.iter().sum::<f64>() <= 0.0 {
+        let sum = w.iter().sum::<f64>();
+        if w.iter().any(|x| !(x.is_finite() && *x >= 0.0)) || !(sum > 0.0 && sum.is_finite()) {
             return Err(Error::invalid(
                 "fault_pattern_weights",
-                format!("{w:?}"),
+                format!("({})", w.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", ")),
                 format!(
-                    "must be 6 finite weights >= 0 with a positive sum, for {}",
+                    "must be 6 finite weights >= 0 with a positive, finite sum, for {}",
                     PATTERN_NAMES.join(", ")
                 ),
             ));

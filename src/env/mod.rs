@@ -57,8 +57,14 @@ impl EnvCore {
         }
         let cfg = cfg.validated()?;
         let model = Model::new(cfg.params)?;
+        // A count too large for memory is an error naming it, not an abort of the process.
+        let mut slots = Vec::new();
+        slots
+            .try_reserve_exact(n)
+            .map_err(|_| Error::memory("num_envs", n, n.saturating_mul(std::mem::size_of::<Slot>())))?;
+        slots.extend((0..n as u64).map(|i| Slot::new(i, &model)));
         Ok(EnvCore {
-            slots: (0..n as u64).map(|i| Slot::new(i, &model)).collect(),
+            slots,
             cfg,
             model,
             workers: Workers::new(threads)?,

@@ -49,9 +49,28 @@ impl Randomization {
     /// constants drawn from `motor_tau_range` if given. Draws only for what is switched on.
     pub fn draw(&self, nominal: &Params, motor_tau_range: Option<(f64, f64)>, rng: &mut ChaCha12Rng) -> Params {
         let mut p = *nominal;
+        self.each(&mut p, |r, v| *v *= 1.0 + rng.random_range(-r..=r));
+        if let Some((lo, hi)) = motor_tau_range {
+            p.cone_motor_tau = rng.random_range(lo..=hi);
+            p.rotor_motor_tau = rng.random_range(lo..=hi);
+        }
+        p
+    }
+
+    /// The parameters at one end of every draw: each randomised field at nominal·(1 + side·r), `side`
+    /// −1 or 1. Every draw of [`Randomization::draw`] lies between the two ends, field by field.
+    pub fn bound(&self, nominal: &Params, side: f64) -> Params {
+        let mut p = *nominal;
+        self.each(&mut p, |r, v| *v *= 1.0 + side * r);
+        p
+    }
+
+    /// Calls `f(r, field)` for each randomised field with its half-width r > 0, in the draw's order
+    /// (mass, the three inertias, k_f, k_m, arm length).
+    fn each(&self, p: &mut Params, mut f: impl FnMut(f64, &mut f64)) {
         let mut scale = |r: f64, v: &mut f64| {
             if r > 0.0 {
-                *v *= 1.0 + rng.random_range(-r..=r);
+                f(r, v);
             }
         };
         scale(self.mass, &mut p.mass);
@@ -61,10 +80,5 @@ impl Randomization {
         scale(self.k_f, &mut p.k_f);
         scale(self.k_m, &mut p.k_m);
         scale(self.arm_length, &mut p.arm_length);
-        if let Some((lo, hi)) = motor_tau_range {
-            p.cone_motor_tau = rng.random_range(lo..=hi);
-            p.rotor_motor_tau = rng.random_range(lo..=hi);
-        }
-        p
     }
 }

@@ -85,10 +85,8 @@ pub fn reset_slot(cfg: &EnvConfig, nominal: &Model, slot: &mut Slot, perturb: bo
     y[CONE_RATE..CONE_RATE + 4].copy_from_slice(&rates[..4]);
     y[ROTOR_RATE..ROTOR_RATE + 4].copy_from_slice(&rates[4..]);
     slot.fault_step = if cfg.mode == Mode::FaultInjection && !at_start {
-        let dtc = cfg.control_dt();
-        let lo = (cfg.fault_window.0 / dtc - 1e-9).ceil() as u32;
-        let hi = (cfg.fault_window.1 / dtc + 1e-9).floor() as u32;
-        Some(slot.rng.random_range(lo..=hi))
+        let (lo, hi) = cfg.fault_steps();
+        Some(slot.rng.random_range(lo as u32..=hi as u32))
     } else {
         None
     };

@@ -26,6 +26,9 @@ pub const SENSOR_UNITS: [&str; 6] = ["m", "m/s", "rad", "rad/s", "rad", "rad/s"]
 /// Number of measured components per group (attitude: a small rotation about the body axes).
 const SIZES: [usize; 6] = [3, 3, 3, 3, 4, 8];
 const OFFSETS: [usize; 6] = [0, 3, 6, 9, 12, 16];
+/// Largest standard deviation of a group's noise or bias, in its unit: far beyond any sensor's, and
+/// small enough that no sample overflows (an attitude error of 1e300 rad has no finite rotation).
+pub const MAX_STD: f64 = 1e6;
 /// Number of measured components in all.
 pub const N_SENSED: usize = 24;
 
@@ -55,8 +58,12 @@ impl Sensors {
     pub fn validate(&self) -> Result<(), Error> {
         for (g, name) in SENSOR_GROUPS.iter().enumerate() {
             for (what, v) in [("noise", self.noise[g]), ("bias", self.bias[g])] {
-                if !(v.is_finite() && v >= 0.0) {
-                    return Err(Error::invalid(format!("{what}_{name}"), v, "must be finite and >= 0"));
+                if !(v.is_finite() && (0.0..=MAX_STD).contains(&v)) {
+                    return Err(Error::invalid(
+                        format!("{what}_{name}"),
+                        v,
+                        format!("must be finite, >= 0 and <= {MAX_STD:e} {}", SENSOR_UNITS[g]),
+                    ));
                 }
             }
         }

@@ -2,9 +2,9 @@
 //! Python values to configuration values, array shapes and finiteness, state rows, result arrays.
 
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::exceptions::{PyMemoryError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyString};
+use pyo3::types::{PyBool, PyByteArray, PyBytes, PyDict, PyFloat, PyInt, PySequence, PyString};
 
 use crate::env::Value;
 use crate::model::{normalize_quaternion, State, QUAT, STATE_LEN};
@@ -15,6 +15,7 @@ impl From<Error> for PyErr {
         match e {
             Error::Invalid { .. } => PyValueError::new_err(e.to_string()),
             Error::Type { .. } | Error::Unknown { .. } => PyTypeError::new_err(e.to_string()),
+            Error::Memory { .. } => PyMemoryError::new_err(e.to_string()),
         }
     }
 }
@@ -120,8 +121,9 @@ pub fn rows<'py, const K: usize>(
     PyArray1::from_vec(py, flat).reshape([n, K]).expect("shape matches")
 }
 
-/// A Python keyword value as a configuration [`Value`]: None, bool, int, float (numpy scalars too),
-/// str, or a sequence of those; anything else is a `TypeError` naming the argument.
+/// A Python keyword value as a configuration [`Value`]: None, bool, int (of any size), float (numpy
+/// scalars too), str, or an ordered sequence of those (list, tuple, numpy array); anything else (a
+/// dict, a set, bytes, an iterator) is a `TypeError` naming the argument.
 pub fn to_value(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Value> {
     if v.is_none() {
         return Ok(Value::None);
@@ -130,7 +132,10 @@ pub fn to_value(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Value> {
         return Ok(Value::Bool(v.is_truthy()?));
     }
     if v.is_instance_of::<PyInt>() {
-        return Ok(Value::Int(v.extract()?));
+        return Ok(match v.extract::<i64>() {
+            Ok(i) => Value::Int(i),
+            Err(_) => Value::BigInt(v.str()?.to_string()),
+        });
     }
     if v.is_instance_of::<PyFloat>() {
         return Ok(Value::Float(v.extract()?));
@@ -138,18 +143,23 @@ pub fn to_value(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Value> {
     if v.is_instance_of::<PyString>() {
         return Ok(Value::Text(v.extract()?));
     }
-    if v.hasattr("dtype")? && v.hasattr("item")? && v.getattr("ndim")?.extract::<usize>()? == 0 {
+    let array = v.hasattr("dtype")? && v.hasattr("item")?;
+    if array && v.getattr("ndim")?.extract::<usize>()? == 0 {
         return to_value(name, &v.call_method0("item")?);
     }
-    if let Ok(seq) = v.try_iter() {
+    // An ordered sequence: a list, a tuple, a numpy array or any `collections.abc.Sequence` but bytes
+    // (a dict would give its keys, a set an arbitrary order).
+    let ordered = array
+        || (v.cast::<PySequence>().is_ok() && !v.is_instance_of::<PyBytes>() && !v.is_instance_of::<PyByteArray>());
+    if ordered {
         let mut out = Vec::new();
-        for item in seq {
+        for item in v.try_iter()? {
             out.push(to_value(name, &item?)?);
         }
         return Ok(Value::List(out));
     }
     Err(PyTypeError::new_err(format!(
-        "{name} must be a number, bool, string or sequence, got {}",
+        "{name} must be a number, bool, string or a list or tuple of those, got {}",
         v.repr().map(|r| r.to_string()).unwrap_or_default()
     )))
 }
@@ -172,6 +182,7 @@ pub fn value_to_py<'py>(py: Python<'py>, v: &Value) -> PyResult<Bound<'py, PyAny
         Value::None => py.None().into_bound(py),
         Value::Bool(b) => PyBool::new(py, *b).to_owned().into_any(),
         Value::Int(i) => i.into_pyobject(py)?.into_any(),
+        Value::BigInt(digits) => py.import("builtins")?.getattr("int")?.call1((digits.as_str(),))?,
         Value::Float(x) => PyFloat::new(py, *x).into_any(),
         Value::Text(t) => PyString::new(py, t).into_any(),
         Value::List(items) => {

@@ -51,6 +51,7 @@ impl EnvCoreHandle {
     ) -> PyResult<Self> {
         let items = keyword_values(kwargs)?;
         let mut cfg = EnvConfig::from_keywords(items.iter().map(|(k, v)| (k.as_str(), v)))?;
+        // Checked with the episode length by `EnvCore::new` (the fault window must end inside it).
         cfg.max_steps = max_steps;
         Ok(EnvCoreHandle {
             core: EnvCore::new(cfg, num_envs, num_threads)?,
@@ -113,6 +114,15 @@ impl EnvCoreHandle {
             }
         }
         Ok(d)
+    }
+
+    /// Checks the settings against an episode length that the core does not enforce itself (a
+    /// registration's time limit): the error of the core built with `max_steps`, or nothing.
+    fn check_episode_steps(&self, max_steps: u32) -> PyResult<()> {
+        let mut cfg = self.core.config().clone();
+        cfg.max_steps = max_steps;
+        cfg.validated()?;
+        Ok(())
     }
 
     /// Lower and upper observation bounds, float32 arrays of the observation's length.
