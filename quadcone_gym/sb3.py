@@ -12,8 +12,16 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn, VecEnvWrapper
 
 from . import _core
-from ._validate import as_real_array, check_count
-from .envs.quadcone import CoreOwner, action_space, concurrent_use, observation_space, open_loop_actions
+from ._validate import as_action, check_count, check_seed
+from .envs.quadcone import (
+    CoreOwner,
+    action_space,
+    check_reset_options,
+    concurrent_use,
+    observation_space,
+    open_loop_actions,
+)
+from .envs.vector import MAX_ENVS
 
 __all__ = ["ActionRatePenalty", "Curriculum", "QuadConeSB3VecEnv"]
 
@@ -34,7 +42,7 @@ class QuadConeSB3VecEnv(CoreOwner, VecEnv):
 
     def __init__(self, num_envs: int = 1, *, num_threads: int = 1, max_episode_steps: int = _core.EPISODE_STEPS,
                  **kwargs: Any) -> None:
-        num_envs = check_count("num_envs", num_envs)
+        num_envs = check_count("num_envs", num_envs, high=MAX_ENVS)
         num_threads = check_count("num_threads", num_threads)
         max_episode_steps = check_count("max_episode_steps", max_episode_steps)
         self._build_core(num_envs, num_threads, max_episode_steps, kwargs)
@@ -49,6 +57,27 @@ class QuadConeSB3VecEnv(CoreOwner, VecEnv):
     def _rebuilt(self, kwargs: dict[str, Any]) -> None:
         self.kwargs.update(kwargs)
         self._control_dt = float(self._core.control_dt)
+
+    def seed(self, seed: int | None = None) -> Sequence[None | int]:
+        """Seeds sub-env i with ``seed + i`` at the next ``reset()`` (``None``: a random seed, as SB3 does);
+        the seed is checked as in `QuadConeEnv.reset` (an int in [0, 2**64 - num_envs])."""
+        if seed is None:
+            seed = int(self._rng.integers(0, 2**32 - 1))
+        first = check_seed("seed", seed, span=self.num_envs)
+        self._seeds = [first + i for i in range(self.num_envs)]
+        return self._seeds
+
+    def set_options(self, options: list[dict] | dict | None = None) -> None:
+        """Reset options for the next ``reset()``: one dict for every sub-env or one per sub-env, with the
+        keys of `QuadConeEnv.reset` (``perturb``); checked here, so that a bad option is refused at once."""
+        if options is None:
+            options = {}
+        per_env = [options] * self.num_envs if isinstance(options, dict) else options
+        if not isinstance(per_env, (list, tuple)) or len(per_env) != self.num_envs:
+            raise ValueError(f"options must be a dict or a list of {self.num_envs} dicts, got {options!r}")
+        for o in per_env:
+            check_reset_options(o)
+        super().set_options(options)
 
     def reset(self) -> np.ndarray:
         if not self._busy.acquire(False):
@@ -66,10 +95,10 @@ class QuadConeSB3VecEnv(CoreOwner, VecEnv):
             if seed is None and not self._seeded:
                 seed = int(self._rng.integers(0, 2**63))
             if seed is not None:
-                self._core.seed(i, int(seed) % 2**64)
-            perturb = bool(self._options[i].get("perturb", True)) if self._options[i] else True
-            self._core.reset(i, perturb)
+                self._core.seed(i, int(seed))
+            self._core.reset(i, check_reset_options(self._options[i] or None))
         self._seeded = True
+        self._unreset[:] = False
         self._reset_seeds()
         self._reset_options()
         obs, _, _, _ = self._core.outputs()
@@ -80,7 +109,8 @@ class QuadConeSB3VecEnv(CoreOwner, VecEnv):
         if not self._busy.acquire(False):
             raise concurrent_use(self, "step_async", " (or step_async() was called twice without step_wait())")
         try:
-            self._actions = as_real_array("actions", actions, (self.num_envs, 8), dtype=np.float32)
+            self._check_reset("step_async")
+            self._actions = as_action("actions", actions, (self.num_envs, 8))
         except BaseException:
             self._busy.release()
             raise

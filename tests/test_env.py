@@ -226,11 +226,16 @@ def test_bad_reset_options() -> None:
 # ---------------------------------------------------------------------------------------------- vector
 
 
+def fault_window_of(mode: str) -> dict[str, tuple[float, float]]:
+    """A fault window inside the 30-step (0.3 s) episodes of these tests, for the mode that uses one."""
+    return {"fault_window": (0.05, 0.25)} if mode == "fault_injection" else {}
+
+
 def single_trajectories(mode: str, seeds: list[int], actions: np.ndarray) -> list[list[tuple]]:
     """Per seed, the (obs, reward, terminated, truncated) of a single env under the action rows."""
     out = []
     for i, seed in enumerate(seeds):
-        env = gym.make("QuadCone-v0", mode=mode, max_episode_steps=30)
+        env = gym.make("QuadCone-v0", mode=mode, max_episode_steps=30, **fault_window_of(mode))
         obs, _ = env.reset(seed=seed)
         traj = [(obs, 0.0, False, False)]
         for a in actions[:, i]:
@@ -250,7 +255,7 @@ def test_vector_env_matches_single_envs_bitwise(mode: str) -> None:
     singles = single_trajectories(mode, [100 + i for i in range(n)], actions)
     for threads in (1, 2):
         venv = gym.make_vec("QuadCone-v0", num_envs=n, vectorization_mode="vector_entry_point",
-                            mode=mode, max_episode_steps=30, num_threads=threads)
+                            mode=mode, max_episode_steps=30, num_threads=threads, **fault_window_of(mode))
         assert isinstance(venv.unwrapped, QuadConeVectorEnv)
         obs, _ = venv.reset(seed=100)
         for i in range(n):

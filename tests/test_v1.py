@@ -64,18 +64,19 @@ def test_v1_is_the_documented_preset_and_differs_from_v0() -> None:
                randomize_inertia=0.0, randomize_k_f=0.0, randomize_k_m=0.0, gust_max=0.0)
     a = gym.make("QuadCone-v0", mode="fault_injection")
     b = gym.make("QuadCone-v1", **off)
-    assert b.unwrapped._core.config()["motor_tau_range"] == (0.01, 0.05), "None keeps the preset's value"
-    b = gym.make("QuadCone-v1", **dict(off, motor_tau_range=(0.0, 0.0)))
-    oa, _ = a.reset(seed=1)
-    ob, _ = b.reset(seed=1)
-    assert np.array_equal(oa, ob)
-    rng = np.random.default_rng(0)
-    for _ in range(300):
-        act = rng.uniform(-1, 1, 8).astype(np.float32)
-        ra, rb = a.step(act), b.step(act)
-        assert np.array_equal(ra[0], rb[0]) and ra[1:4] == rb[1:4]
-        if ra[2] or ra[3]:
-            break
+    assert b.unwrapped._core.config()["motor_tau_range"] is None, "motor_tau_range=None switches the draw off"
+    for lag_off in (None, (0.0, 0.0)):
+        b = gym.make("QuadCone-v1", **dict(off, motor_tau_range=lag_off))
+        oa, _ = a.reset(seed=1)
+        ob, _ = b.reset(seed=1)
+        assert np.array_equal(oa, ob)
+        rng = np.random.default_rng(0)
+        for _ in range(300):
+            act = rng.uniform(-1, 1, 8).astype(np.float32)
+            ra, rb = a.step(act), b.step(act)
+            assert np.array_equal(ra[0], rb[0]) and ra[1:4] == rb[1:4]
+            if ra[2] or ra[3]:
+                break
 
 
 def single_trajectory(seed: int, actions: np.ndarray) -> list[np.ndarray]:
@@ -186,11 +187,12 @@ def test_the_docstring_documents_every_option_with_its_unit_and_defaults() -> No
 
 def test_vector_env_infos_carry_each_new_episodes_draws() -> None:
     n = 3
-    vec = gym.make_vec("QuadCone-v1", num_envs=n, vectorization_mode="vector_entry_point", max_episode_steps=5)
+    vec = gym.make_vec("QuadCone-v1", num_envs=n, vectorization_mode="vector_entry_point", max_episode_steps=5,
+                       fault_window=(0.01, 0.04))
     _, infos = vec.reset(seed=40)
     assert infos["_scenario"].all()
     for i in range(n):
-        _, single = gym.make("QuadCone-v1").reset(seed=40 + i)
+        _, single = gym.make("QuadCone-v1", fault_window=(0.01, 0.04)).reset(seed=40 + i)
         assert infos["scenario"][i] == single["scenario"]
     seen = 0
     for _ in range(12):

@@ -8,10 +8,11 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.error import ResetNeeded
 from numpy.typing import NDArray
 
 from .. import _core
-from .._validate import as_real_array, check_choice
+from .._validate import as_action, as_real_array, check_choice, check_seed, check_size
 
 __all__ = ["MODES", "QuadConeEnv", "make_core", "observation_index", "RESET_OPTIONS", "concurrent_use"]
 
@@ -56,11 +57,21 @@ class CoreOwner:
     _core: Any
     _core_args: tuple[int, int, int, dict[str, Any]]
     _busy: threading.Lock
+    #: Per sub-env: not reset since the core was built or rebuilt (a step is refused until it is).
+    _unreset: NDArray[np.bool_]
 
     def _build_core(self, num_envs: int, num_threads: int, max_steps: int, kwargs: dict[str, Any]) -> None:
         self._core_args = (num_envs, num_threads, max_steps, dict(kwargs))
         self._core = make_core(num_envs, num_threads, max_steps, **kwargs)
         self._busy = threading.Lock()
+        self._unreset = np.ones(num_envs, dtype=bool)
+
+    def _check_reset(self, method: str) -> None:
+        """Refuses a step while a sub-env has not been reset since the core was built or reconfigured."""
+        if self._unreset.any():
+            which = "" if len(self._unreset) == 1 else f" (sub-envs {np.flatnonzero(self._unreset).tolist()})"
+            raise ResetNeeded(f"{type(self).__name__}.{method}() before reset(){which}: call reset() first, after "
+                              f"building the env and after reconfigure()")
 
     def reconfigure(self, **kwargs: Any) -> None:
         """Rebuilds the env with its keyword arguments updated by ``kwargs`` (e.g. a narrower
@@ -84,6 +95,7 @@ class CoreOwner:
             self._core_args = (n, threads, max_steps, merged)
             self._core = core
             self._seeded = False
+            self._unreset = np.ones(n, dtype=bool)
             self._rebuilt(kwargs)
         finally:
             self._busy.release()
@@ -93,7 +105,10 @@ class CoreOwner:
 
     def __getstate__(self) -> dict[str, Any]:
         state = dict(self.__dict__)
-        state["_core"] = self._core.snapshot()
+        try:
+            state["_core"] = self._core.snapshot()
+        except RuntimeError as exc:  # the core is inside a step, reset or restore of another thread
+            raise concurrent_use(self, "__getstate__", " (a copy or pickle was taken meanwhile)") from exc
         state.pop("_renderer", None)
         state.pop("_busy", None)
         return state
@@ -108,6 +123,8 @@ class CoreOwner:
         n, threads, max_steps, kwargs = self._core_args
         self._core = make_core(n, threads, max_steps, **kwargs)
         self._core.restore(snapshot)
+        if "_unreset" not in state:  # a pickle of an earlier release: its envs had been reset or not, unknown
+            self._unreset = np.zeros(n, dtype=bool)
 
 
 def observation_space(core: Any) -> spaces.Box:
@@ -259,16 +276,18 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
                  render_size: tuple[int, int] = (480, 480), **kwargs: Any) -> None:
         if render_mode is not None:
             check_choice("render_mode", render_mode, tuple(self.metadata["render_modes"]))
+        check_size("render_size", render_size)
         if mode is not None:
             kwargs["mode"] = mode
         self._build_core(1, 1, 0, kwargs)
         self.mode = self._core.mode
         self.render_mode = render_mode
-        self.render_size = (int(render_size[0]), int(render_size[1]))
+        self.render_size = check_size("render_size", render_size)
         self.observation_space = observation_space(self._core)  # type: ignore[assignment]
         self.action_space = action_space()  # type: ignore[assignment]
         self._renderer: Any = None
         self._seeded = False
+        self._length_checked = False
 
     @property
     def params(self) -> dict[str, Any]:
@@ -281,33 +300,55 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     def _rebuilt(self, kwargs: dict[str, Any]) -> None:
         self.mode = self._core.mode
+        self._length_checked = False
 
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[NDArray[np.float32], dict[str, Any]]:
-        super().reset(seed=seed)
+        if seed is not None:
+            seed = check_seed("seed", seed)
         perturb = check_reset_options(options)
+        self._check_episode_length()
+        super().reset(seed=seed)
         try:
             if seed is not None:
-                self._core.seed(0, int(seed) % 2**64)
+                self._core.seed(0, seed)
             elif not self._seeded:
                 self._core.seed(0, int(self.np_random.integers(0, 2**63)))
             self._seeded = True
             obs, info = self._core.reset_one(perturb)
         except RuntimeError as exc:  # the core is inside a step of another thread
             raise concurrent_use(self, "reset") from exc
+        self._unreset[:] = False
         if self.render_mode == "human":
             self.render()
         return obs, info
 
+    def _check_episode_length(self) -> None:
+        """Made by ``gym.make``, the env runs under its registration's time limit: the settings must fit that
+        episode (a mid-flight fault window must end inside it), as the vector envs' cores check when built.
+        Checked at the first reset, since ``gym.make`` sets the spec after building the env; a time limit
+        given to ``gym.make`` as ``max_episode_steps`` is not visible to the env."""
+        if self._length_checked or self.spec is None:
+            return
+        steps = gym.spec(self.spec.id).max_episode_steps if self.spec.id in gym.registry else None
+        if steps:
+            self._core.check_episode_steps(int(steps))
+        self._length_checked = True
+
     def step(self, action: Any) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+        self._check_reset("step")
+        # A float32 array of shape (8,) goes straight to Rust, which checks shape and finiteness (NaN or
+        # inf raise ValueError and change nothing); anything else raises TypeError there and is converted
+        # here, with the checks that name the argument (outside the handler, so that an error is not
+        # reported as raised while handling the TypeError).
+        out = None
         try:
             try:
-                # A float32 array of shape (8,) goes straight to Rust, which checks shape and finiteness
-                # (NaN or inf raise ValueError and change nothing); anything else raises TypeError there
-                # and is converted here, with the checks that name the argument.
                 out = self._core.step_one(action)
             except TypeError:
-                out = self._core.step_one(as_real_array("action", action, (8,), dtype=np.float32))
+                pass
+            if out is None:
+                out = self._core.step_one(as_action("action", action, (8,)))
         except RuntimeError as exc:
             # The core is inside a step or reset of another thread (the GIL can change hands within one
             # when the garbage collector runs Python code); this step did not happen.

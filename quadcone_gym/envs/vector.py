@@ -10,7 +10,7 @@ from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
 from .. import _core
-from .._validate import as_real_array, check_count
+from .._validate import as_action, check_count, check_seed
 from .quadcone import (
     CoreOwner,
     action_space,
@@ -20,7 +20,11 @@ from .quadcone import (
     open_loop_actions,
 )
 
-__all__ = ["QuadConeVectorEnv", "vector_infos"]
+__all__ = ["MAX_ENVS", "QuadConeVectorEnv", "vector_infos"]
+
+#: The most sub-envs of one vector env (a documented bound; within it, an allocation that fails is a
+#: MemoryError naming ``num_envs``).
+MAX_ENVS = 2**24
 
 _AUTORESET = {
     AutoresetMode.NEXT_STEP: "next_step",
@@ -73,7 +77,7 @@ class QuadConeVectorEnv(CoreOwner, VectorEnv[NDArray[np.float32], NDArray[np.flo
     def __init__(self, num_envs: int = 1, *, num_threads: int = 1,
                  autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
                  max_episode_steps: int = _core.EPISODE_STEPS, render_mode: str | None = None, **kwargs: Any) -> None:
-        num_envs = check_count("num_envs", num_envs)
+        num_envs = check_count("num_envs", num_envs, high=MAX_ENVS)
         num_threads = check_count("num_threads", num_threads)
         max_episode_steps = check_count("max_episode_steps", max_episode_steps)
         try:
@@ -112,31 +116,34 @@ class QuadConeVectorEnv(CoreOwner, VectorEnv[NDArray[np.float32], NDArray[np.flo
 
     def _reset(self, seed: int | list[int | None] | None,
                options: dict[str, Any] | None) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        # Every argument is checked before anything changes: a refused reset leaves every sub-env as it was.
         n = self.num_envs
         seeds: list[int | None]
         if seed is None:
             seeds = [None] * n
-        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
-            seeds = [int(seed) + i for i in range(n)]
-        elif isinstance(seed, (list, tuple)) and len(seed) == n:
-            seeds = list(seed)
+        elif isinstance(seed, (list, tuple)):
+            if len(seed) != n:
+                raise ValueError(f"seed must be None, an int or a list of {n} seeds, got a list of {len(seed)}")
+            seeds = [None if s is None else check_seed(f"seed[{i}]", s) for i, s in enumerate(seed)]
         else:
-            raise ValueError(f"seed must be None, an int or a list of {n} seeds, got {seed!r}")
-        super().reset(seed=seeds[0] if isinstance(seed, (list, tuple)) else seed)
+            first = check_seed("seed", seed, span=n)
+            seeds = [first + i for i in range(n)]
         perturb = check_reset_options(options, extra=("reset_mask",))
         mask = np.ones(n, dtype=bool)
         if options is not None and "reset_mask" in options:
             mask = np.asarray(options["reset_mask"])
             if mask.dtype != np.bool_ or mask.shape != (n,):
                 raise ValueError(f"options['reset_mask'] must be a bool array of shape ({n},)")
+        super().reset(seed=seeds[0] if isinstance(seed, (list, tuple)) else seed)
         for i in np.flatnonzero(mask):
             s = seeds[i]
             if s is not None:
-                self._core.seed(int(i), int(s) % 2**64)
+                self._core.seed(int(i), s)
             elif not self._seeded:
                 self._core.seed(int(i), int(self.np_random.integers(0, 2**63)))
             self._core.reset(int(i), perturb)
         self._seeded = True
+        self._unreset[mask] = False
         obs, _, _, _ = self._core.outputs()
         infos = vector_infos(self._core.details(), self._control_dt, with_terms=False)
         self._add_scenarios(infos, mask)
@@ -163,7 +170,8 @@ class QuadConeVectorEnv(CoreOwner, VectorEnv[NDArray[np.float32], NDArray[np.flo
 
     def _step(self, actions: Any) -> tuple[NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_],
                                            NDArray[np.bool_], dict[str, Any]]:
-        a = as_real_array("actions", actions, (self.num_envs, 8), dtype=np.float32)
+        self._check_reset("step")
+        a = as_action("actions", actions, (self.num_envs, 8))
         obs, reward, terminated, truncated = self._core.step(a, self._autoreset)
         d = self._core.details()
         infos = vector_infos(d, self._control_dt)
