@@ -10,8 +10,9 @@ pub mod env;
 pub mod model;
 pub mod params;
 
+/// The pyo3 layer (public for `tests/python_layer.rs`, which runs the Python tests against this build).
 #[cfg(feature = "python")]
-mod python;
+pub mod python;
 
 pub use batch::{Batch, Workers};
 pub use model::{External, Inputs, Model, State, N_INPUTS, STATE_LEN};

@@ -21,7 +21,7 @@ use crate::model::STATE_LEN;
 use crate::params::SCALAR_FIELDS;
 
 #[pymodule]
-fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+pub fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::Simulator>()?;
     m.add_class::<env::EnvCoreHandle>()?;
     m.add_function(wrap_pyfunction!(closed_forms::hover_rotor_rates, m)?)?;
