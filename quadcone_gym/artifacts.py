@@ -21,7 +21,9 @@ earlier versions of train.py load too.)
 file) unless ``normalization=False`` asks for raw observations on purpose, a policy whose observation or
 action space differs from the env's (`SpaceMismatchError`, naming both shapes), and statistics that are
 not the ones the policy was saved with (`StatisticsMismatchError`: `save` records their SHA-256 inside
-the policy file; files saved without it, such as the committed models, are taken as they are).
+the policy file; files saved without it, such as stable-baselines3's own, are taken as they are).
+`record_statistics` adds that record to a policy file saved without it, its other entries unchanged
+(``python -m quadcone_gym.artifacts record-statistics models/*/model.zip`` gave the committed models theirs).
 
 Every file is written atomically (`atomic_write_bytes`): into a temporary file in the same folder,
 flushed to disk, then renamed over the old one. A failed or killed write leaves the previous file as
@@ -51,6 +53,7 @@ from typing import Any
 __all__ = [
     "Artifact",
     "ArtifactError",
+    "MissingPolicyError",
     "MissingStatisticsError",
     "SpaceMismatchError",
     "StatisticsMismatchError",
@@ -62,6 +65,7 @@ __all__ = [
     "checkpoint_steps",
     "checkpoints",
     "load",
+    "record_statistics",
     "save",
     "stats_path",
     "trained_env",
@@ -234,6 +238,14 @@ class ArtifactError(Exception):
     one as a single line naming the file."""
 
 
+class MissingPolicyError(ArtifactError, FileNotFoundError):
+    """A policy file that does not exist."""
+
+    def __init__(self, model_path: Path) -> None:
+        self.model_path = model_path
+        super().__init__(f"{model_path}: no such policy file")
+
+
 class MissingStatisticsError(ArtifactError, FileNotFoundError):
     """A policy's observation-normalisation statistics are not where the naming rule puts them."""
 
@@ -310,12 +322,41 @@ def save(model: Any, path: str | os.PathLike[str], vecnormalize: Any = None) -> 
 
 
 def _fingerprint(model_path: Path) -> str | None:
-    """The SHA-256 of the statistics a policy file was saved with (None: saved without one, as the
-    committed models and stable-baselines3's own files are)."""
+    """The SHA-256 of the statistics a policy file was saved with (None: saved without one, as
+    stable-baselines3's own files are)."""
     with zipfile.ZipFile(model_path) as archive:
         if FINGERPRINT not in archive.namelist():
             return None
         return archive.read(FINGERPRINT).decode().strip()
+
+
+def record_statistics(model_path: str | os.PathLike[str]) -> str:
+    """Records in the policy file ``model_path`` the SHA-256 of its statistics (``stats_path``), as `save`
+    does, for a file saved without it; every other entry of the archive keeps its bytes (the policy's
+    weights and data are not touched). The file is rewritten atomically. Returns the digest. A file that
+    already records the same digest is left as it is; one that records another raises
+    `StatisticsMismatchError`, and missing statistics `MissingStatisticsError`."""
+    path = Path(model_path)
+    if not path.is_file():
+        raise MissingPolicyError(path)
+    stats = stats_path(path)
+    if not stats.is_file():
+        raise MissingStatisticsError(path, stats)
+    digest = hashlib.sha256(stats.read_bytes()).hexdigest()
+    try:
+        recorded = _fingerprint(path)
+    except zipfile.BadZipFile as exc:
+        raise UnreadableArtifactError(path, "stable-baselines3 policy file", exc) from exc
+    if recorded == digest:
+        return digest
+    if recorded is not None:
+        raise StatisticsMismatchError(
+            f"{path} already records statistics with another SHA-256 ({recorded}) than {stats} ({digest})")
+    buf = io.BytesIO(path.read_bytes())
+    with zipfile.ZipFile(buf, "a") as archive:
+        archive.writestr(FINGERPRINT, digest)
+    atomic_write_bytes(path, buf.getvalue())
+    return digest
 
 
 def load(model_path: str | os.PathLike[str], venv: Any, *, normalization: bool = True, training: bool = False,
@@ -374,3 +415,25 @@ def load(model_path: str | os.PathLike[str], venv: Any, *, normalization: bool =
         env = vn
     model = algo.load(str(path), env=env, device=device, custom_objects=custom_objects, **kwargs)
     return Artifact(model=model, vecnormalize=vn, model_path=path, stats_path=stats)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m quadcone_gym.artifacts record-statistics MODEL.zip ...``: `record_statistics` for each."""
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="python -m quadcone_gym.artifacts", description=main.__doc__)
+    commands = parser.add_subparsers(dest="command", required=True)
+    rec = commands.add_parser("record-statistics", help="record in each policy file the SHA-256 of its statistics")
+    rec.add_argument("models", nargs="+", type=Path, metavar="MODEL.zip")
+    args = parser.parse_args(argv)
+    for model in args.models:
+        try:
+            digest = record_statistics(model)
+        except ArtifactError as exc:
+            parser.exit(2, f"{parser.prog}: error: {exc}\n")
+        print(f"{model}: statistics {stats_path(model).name} sha256:{digest}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

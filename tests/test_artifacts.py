@@ -4,6 +4,7 @@ or made for another env, written atomically; checkpoints evaluate exactly like t
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
 import pickle
@@ -13,6 +14,7 @@ import signal
 import subprocess
 import sys
 import time
+import zipfile
 from collections.abc import Iterator
 from pathlib import Path
 from types import ModuleType
@@ -109,6 +111,96 @@ def test_committed_models_load_with_their_statistics() -> None:
         loaded = artifacts.load(ROOT / "models" / mode / "model.zip", QuadConeSB3VecEnv(1))
         assert loaded.stats_path == ROOT / "models" / mode / "vecnormalize.pkl"
         assert loaded.vecnormalize.training is False and loaded.vecnormalize.obs_rms.count > 1e6
+
+
+#: SHA-256 of the entries of each committed policy file as committed before the files recorded the checksum of
+#: their statistics (commit 92c84fa, ``git show 92c84fa:models/<name>/model.zip``): recording it must leave
+#: the weights (policy.pth), the optimizer state and the data as they were.
+COMMITTED_ENTRIES = {
+    "fault_injection": {
+        "data": "f495d0fb55fc9936afae8d53628c00c454ac6707e1360597abacfe6d27b8ced4",
+        "pytorch_variables.pth": "07c7431cf6005e7d8f367d79e995f63e2f9b981a37e3437b795d058f9af4308b",
+        "policy.pth": "4e89640b5317e2aa7819f316158aed237372b797f9e2b1806657bddcf7235fca",
+        "policy.optimizer.pth": "f5a42d48b6194604432d7af82dbbbe4e6c98b3f17c234fc7a05a4427dcef93ad",
+    },
+    "healthy": {
+        "data": "913ce63b3633fe1eaa48a89f9aca12b57c6addbaab4075b797c23105cdc7569a",
+        "pytorch_variables.pth": "07c7431cf6005e7d8f367d79e995f63e2f9b981a37e3437b795d058f9af4308b",
+        "policy.pth": "89b01a4a063f615ffbef55fe8017c8556d7f84dacb7ead8b169af9fd3e6dd027",
+        "policy.optimizer.pth": "8df1b292755d2be585ce12b177b0eab0f145e4ffc159e5a2915b79d160e2b506",
+    },
+    "robust": {
+        "data": "1beee89bbd1ed6482c1f2def49dd088ad1b7f140d9d5564d7a7743632ff5c49c",
+        "pytorch_variables.pth": "07c7431cf6005e7d8f367d79e995f63e2f9b981a37e3437b795d058f9af4308b",
+        "policy.pth": "b41cb6e3f945ee68503f506729cb112f0b374b7503530db4696bb43a086fdd7f",
+        "policy.optimizer.pth": "680416b301eb6616d3ad08c67895465b93c7b70b763052a6deaa8f1e25b93186",
+    },
+    "rotor_loss": {
+        "data": "52bc2dfc661a050fb23bd1007e56b14bdcd88bed2bd53f8a2fa56beae058f659",
+        "pytorch_variables.pth": "07c7431cf6005e7d8f367d79e995f63e2f9b981a37e3437b795d058f9af4308b",
+        "policy.pth": "0f81155289f9a8b35a9184dc7b456a00c76b7f472ae5d1d2b896523aa2f81af8",
+        "policy.optimizer.pth": "42b46f1e14787a4de372ecd209512a0b41ca324b89d844cd8372ed31d69e0e27",
+    },
+}
+
+
+def entries(path: Path) -> dict[str, bytes]:
+    with zipfile.ZipFile(path) as archive:
+        return {name: archive.read(name) for name in archive.namelist()}
+
+
+def without_fingerprint(src: Path, dst: Path) -> Path:
+    """A copy of the policy file ``src`` without the record of its statistics (as stable-baselines3 saves one)."""
+    with zipfile.ZipFile(dst, "w") as out:
+        for name, data in entries(src).items():
+            if name != artifacts.FINGERPRINT:
+                out.writestr(name, data)
+    return dst
+
+
+@pytest.mark.parametrize("name", list(COMMITTED_ENTRIES))
+def test_committed_models_record_their_statistics_with_their_weights_unchanged(name: str) -> None:
+    model = ROOT / "models" / name / "model.zip"
+    found = entries(model)
+    assert found.pop(artifacts.FINGERPRINT).decode() == \
+        hashlib.sha256((model.parent / "vecnormalize.pkl").read_bytes()).hexdigest()
+    digests = {entry: hashlib.sha256(data).hexdigest() for entry, data in found.items()}
+    assert {k: v for k, v in digests.items() if k in COMMITTED_ENTRIES[name]} == COMMITTED_ENTRIES[name]
+    assert set(found) == {*COMMITTED_ENTRIES[name], "_stable_baselines3_version", "system_info.txt"}
+
+
+@pytest.mark.parametrize("name", list(COMMITTED_ENTRIES))
+def test_every_committed_model_refuses_statistics_not_its_own(name: str, tmp_path: Path) -> None:
+    """The issue's case: models/rotor_loss/model.zip beside healthy's vecnormalize.pkl flew without complaint
+    (return -11.8, 0 % success); every committed model now refuses another model's statistics."""
+    names = list(COMMITTED_ENTRIES)
+    other = names[(names.index(name) + 1) % len(names)] if name != "rotor_loss" else "healthy"
+    shutil.copy(ROOT / "models" / name / "model.zip", tmp_path / "model.zip")
+    shutil.copy(ROOT / "models" / other / "vecnormalize.pkl", tmp_path / "vecnormalize.pkl")
+    venv = QuadConeSB3VecEnv(1, preset="v1" if name == "robust" else "v0")
+    with pytest.raises(artifacts.StatisticsMismatchError, match=r"vecnormalize\.pkl is not the statistics file"):
+        artifacts.load(tmp_path / "model.zip", venv)
+
+
+def test_record_statistics_adds_the_checksum_and_keeps_every_entry(tmp_path: Path) -> None:
+    src = ROOT / "models" / "healthy"
+    model = without_fingerprint(src / "model.zip", tmp_path / "model.zip")
+    shutil.copy(src / "vecnormalize.pkl", tmp_path / "vecnormalize.pkl")
+    before = entries(model)
+    r = subprocess.run([sys.executable, "-m", "quadcone_gym.artifacts", "record-statistics", str(model)], cwd=ROOT,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    after = entries(model)
+    digest = after.pop(artifacts.FINGERPRINT).decode()
+    assert after == before and digest == hashlib.sha256((src / "vecnormalize.pkl").read_bytes()).hexdigest()
+    assert f"sha256:{digest}" in r.stdout
+    assert artifacts.record_statistics(model) == digest and entries(model)[artifacts.FINGERPRINT] == digest.encode()
+    (tmp_path / "vecnormalize.pkl").write_bytes((ROOT / "models" / "rotor_loss" / "vecnormalize.pkl").read_bytes())
+    with pytest.raises(artifacts.StatisticsMismatchError, match="already records statistics"):
+        artifacts.record_statistics(model)
+    r = subprocess.run([sys.executable, "-m", "quadcone_gym.artifacts", "record-statistics", str(model)], cwd=ROOT,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and len(r.stderr.splitlines()) == 1 and "already records" in r.stderr, r.stderr
 
 
 def test_checkpoint_and_final_model_with_the_same_weights_evaluate_identically(tiny_run: Path,
@@ -240,8 +332,9 @@ def test_statistics_saved_with_another_policy_are_refused(tiny_run: Path, tmp_pa
 
 
 def test_statistics_of_another_env_are_refused(tmp_path: Path) -> None:
-    # A policy file without a fingerprint (a committed model), beside statistics of a 36-entry observation.
-    shutil.copy(ROOT / "models" / "rotor_loss" / "model.zip", tmp_path / "model.zip")
+    # A policy file without a fingerprint (as stable-baselines3 saves one), beside statistics of a 36-entry
+    # observation.
+    without_fingerprint(ROOT / "models" / "rotor_loss" / "model.zip", tmp_path / "model.zip")
     venv = VecNormalize(DummyVecEnv([lambda: WideObservations(36)]))
     (tmp_path / "vecnormalize.pkl").write_bytes(pickle.dumps(venv))
     with pytest.raises(artifacts.SpaceMismatchError, match=r"vecnormalize\.pkl.*\(36,\).*\(35,\)"):
