@@ -17,13 +17,14 @@ any other ``<name>.zip``                             ``<name>_vecnormalize.pkl``
 (The checkpoint row is stable-baselines3's ``CheckpointCallback`` naming, so checkpoints written by
 earlier versions of train.py load too.)
 
-`load` refuses a policy whose statistics are missing (`MissingStatisticsError`, naming the expected
-file) unless ``normalization=False`` asks for raw observations on purpose, a policy whose observation or
-action space differs from the env's (`SpaceMismatchError`, naming both shapes), and statistics that are
-not the ones the policy was saved with (`StatisticsMismatchError`: `save` records their SHA-256 inside
-the policy file; files saved without it, such as stable-baselines3's own, are taken as they are).
-`record_statistics` adds that record to a policy file saved without it, its other entries unchanged
-(``python -m quadcone_gym.artifacts record-statistics models/*/model.zip`` gave the committed models theirs).
+`load` refuses a policy file that is missing (`MissingPolicyError`), a policy whose statistics are missing
+(`MissingStatisticsError`, naming the expected file) unless ``normalization=False`` asks for raw observations
+on purpose, a policy whose observation or action space differs from the env's (`SpaceMismatchError`, naming
+both shapes), and statistics that are not the ones the policy was saved with (`StatisticsMismatchError`:
+`save` records their SHA-256 inside the policy file; files saved without it, such as stable-baselines3's
+own, are taken as they are). `record_statistics` adds that record to a policy file saved without it, its
+other entries unchanged (``python -m quadcone_gym.artifacts record-statistics models/*/model.zip`` gave the
+committed models theirs).
 
 Every file is written atomically (`atomic_write_bytes`): into a temporary file in the same folder,
 flushed to disk, then renamed over the old one. A failed or killed write leaves the previous file as
@@ -57,6 +58,7 @@ __all__ = [
     "MissingStatisticsError",
     "SpaceMismatchError",
     "StatisticsMismatchError",
+    "UnreadableArtifactError",
     "atomic_write_bytes",
     "atomic_write_json",
     "atomic_write_text",
@@ -65,6 +67,7 @@ __all__ = [
     "checkpoint_steps",
     "checkpoints",
     "load",
+    "read_record",
     "record_statistics",
     "save",
     "stats_path",
@@ -102,20 +105,31 @@ def stats_path(model_path: str | os.PathLike[str]) -> Path:
 def trained_env(model_path: str | os.PathLike[str]) -> tuple[str, dict[str, Any]]:
     """The env id and keyword arguments a policy was trained with, from the ``training.json`` that train.py
     writes beside it (for a checkpoint, in the folder above ``checkpoints/``); QuadCone-v0 with its
-    defaults (or the recorded ``mode``) when there is no record."""
+    defaults (or the recorded ``mode``) when there is no record. A record that cannot be read raises
+    `UnreadableArtifactError` naming it (guessing the env would fly the policy on another one)."""
     path = Path(model_path)
     for folder in (path.parent, path.parent.parent):
         record_path = folder / "training.json"
         if record_path.is_file():
-            try:
-                record = json.loads(record_path.read_text())
-            except (OSError, ValueError):
-                break
+            record = read_record(record_path)
             kwargs = record.get("env_kwargs")
             if kwargs is None:
                 kwargs = {"mode": record["mode"]} if "mode" in record else {}
             return str(record.get("env_id", "QuadCone-v0")), dict(kwargs)
     return "QuadCone-v0", {}
+
+
+def read_record(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """A run's record (the ``training.json`` that train.py writes) as a dict; `UnreadableArtifactError`
+    naming the file when it cannot be read or is not a JSON object."""
+    path = Path(path)
+    try:
+        record = json.loads(path.read_text())
+        if not isinstance(record, dict):
+            raise TypeError(f"it holds a JSON {type(record).__name__}, not an object")
+    except (OSError, TypeError, ValueError) as exc:
+        raise UnreadableArtifactError(path, "run record (training.json)", exc) from exc
+    return record
 
 
 def checkpoint_path(directory: str | os.PathLike[str], prefix: str, steps: int) -> Path:
@@ -376,10 +390,10 @@ def load(model_path: str | os.PathLike[str], venv: Any, *, normalization: bool =
 
     algo = PPO if algorithm is None else algorithm
     path = Path(model_path)
+    if not path.is_file():  # stable-baselines3 would try <path>.zip and name that
+        raise MissingPolicyError(path)
     try:
         data, _, _ = load_from_zip_file(path, device=device, custom_objects=custom_objects)
-    except FileNotFoundError:
-        raise
     except Exception as exc:  # zipfile, pickle and torch errors of a truncated or foreign file
         raise UnreadableArtifactError(path, "stable-baselines3 policy file", exc) from exc
     if data is None or "observation_space" not in data or "action_space" not in data:

@@ -136,3 +136,19 @@ def test_documented_motor_mapping_is_the_envs(exported: tuple[Path, dict]) -> No
             envs = np.asarray(core.map_action(a, failed))
             np.testing.assert_allclose(export.motor_rates(a, failed, scaling), envs, rtol=1e-12, atol=1e-9)
             assert all(is_admissible(envs[k], envs[4 + k], bool(failed[k])) for k in range(4))
+
+
+ROTOR_LOSS = str(ROOT / "models" / "rotor_loss" / "model.zip")
+
+
+@pytest.mark.parametrize("tolerance", ["nan", "-1", "inf"])
+def test_a_bad_tolerance_is_refused_before_writing(tolerance: str, tmp_path: Path,
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    """The issue's case: --tolerance nan or -1 wrote the file, then failed the parity check it cannot pass."""
+    out = tmp_path / "p.onnx"
+    with pytest.raises(SystemExit) as exit_info:
+        export.main(["--model", ROTOR_LOSS, "--out", str(out), "--tolerance", tolerance])
+    assert exit_info.value.code == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert f"--tolerance: must be >= 0, got {tolerance}" in line, line
+    assert not out.exists()

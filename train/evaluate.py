@@ -58,7 +58,6 @@ from __future__ import annotations
 
 import argparse
 import io
-import json
 import math
 import os
 import shlex
@@ -75,7 +74,7 @@ from numpy.typing import NDArray
 import quadcone_gym  # noqa: F401  (registers QuadCone-v0)
 from quadcone_gym import _core, artifacts, observation_index, scenarios
 
-from cli import file_error
+from cli import ArgumentParser, file_error, input_file, output_dir, output_file
 
 MODES = tuple(_core.MODES)
 CONTROLLERS = ("ppo", "open_loop", "zero")
@@ -389,12 +388,12 @@ def row_command(mode: str, controller: str, model: str | None, episodes: int, no
 
 
 def training_record(model_path: Path) -> dict[str, Any] | None:
+    """The ``training.json`` beside a policy file, None without one (`artifacts.read_record`: an error naming
+    it when it cannot be read)."""
     for name in ("training.json", "TRAINING.json"):
         p = model_path.parent / name
         if p.exists():
-            with open(p) as f:
-                rec: dict[str, Any] = json.load(f)
-            return rec
+            return artifacts.read_record(p)
     return None
 
 
@@ -645,6 +644,8 @@ def run_suite(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
             file_error(parser, f"--model: no trained policy for {c} at {models[c]}")
         try:
             policies[c] = suite_policy(c, models, not args.no_normalization)
+            if c in models:
+                training_record(models[c])
         except artifacts.MissingStatisticsError as exc:
             file_error(parser, f"--model: {exc}; pass --no-normalization to evaluate it on raw observations")
         except artifacts.ArtifactError as exc:
@@ -654,7 +655,6 @@ def run_suite(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
                      f"{FIRST_SEED}-{FIRST_SEED + N_EPISODES - 1}")
     seeds = list(range(args.first_seed, args.first_seed + args.episodes))
     command = " ".join(shlex.quote(a) for a in ["python", *sys.argv])
-    args.out.mkdir(parents=True, exist_ok=True)
     rows: list[dict[str, Any]] = []
     for c in controllers:
         for pattern in patterns:
@@ -875,7 +875,7 @@ def parse_model_overrides(items: list[str]) -> dict[str, Path]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = ArgumentParser(
         description="Evaluate hover controllers on QuadCone-v0 by EVALUATION.md (seeds 1000, 1001, ...).",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
@@ -931,6 +931,12 @@ def main(argv: list[str] | None = None) -> int:
                      f"got {args.episodes}")
     if args.plot_episodes < 0:
         parser.error(f"--plot-episodes must be >= 0, got {args.plot_episodes}")
+    if args.first_seed < 0:
+        parser.error(f"--first-seed must be >= 0, got {args.first_seed}")
+    output_dir(parser, "--out", args.out)
+    if args.report is not None:
+        output_file(parser, "--report", args.report)
+        input_file(parser, "--template", args.template, "report template")
     if args.suite:
         return run_suite(args, parser)
     bad = [c for c in args.controllers if c not in CONTROLLERS]
@@ -949,6 +955,7 @@ def main(argv: list[str] | None = None) -> int:
                 file_error(parser, f"{which}: no trained policy for {mode} at {path}")
             try:
                 policies[mode] = PPOPolicy(path, normalization=not args.no_normalization)
+                training_record(path)
             except artifacts.MissingStatisticsError as exc:
                 file_error(parser, f"{which}: {exc}; pass --no-normalization to evaluate it on raw observations")
             except artifacts.ArtifactError as exc:
@@ -956,7 +963,6 @@ def main(argv: list[str] | None = None) -> int:
     seeds = list(range(FIRST_SEED, FIRST_SEED + args.episodes))
     trace_seeds = tuple(seeds[: args.plot_episodes])
     command = " ".join(shlex.quote(a) for a in ["python", *sys.argv])
-    args.out.mkdir(parents=True, exist_ok=True)
 
     rows: list[dict[str, Any]] = []
     plots: dict[str, str] = {}

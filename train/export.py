@@ -52,7 +52,16 @@ from numpy.typing import NDArray
 import quadcone_gym
 from quadcone_gym import _core, artifacts
 
-from cli import file_error, parse_env_kwargs, spec_kwargs
+from cli import (
+    ArgumentParser,
+    env_kwargs_error,
+    file_error,
+    input_file,
+    number,
+    output_file,
+    parse_env_kwargs,
+    spec_kwargs,
+)
 
 TOLERANCE = 1e-5
 #: Reset seeds of the episodes whose observations the parity check uses (the protocol's first seeds).
@@ -217,8 +226,8 @@ def parity(path: Path, loaded: Any, obs: NDArray[np.float32]) -> float:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = ArgumentParser(description=__doc__.split("\n\n")[0],
+                            formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--model", type=Path, required=True, help="policy file (.zip) saved by train/train.py")
     parser.add_argument("--out", type=Path, required=True, help="ONNX file to write (.onnx)")
     parser.add_argument("--env", dest="env_id", choices=["QuadCone-v0", "QuadCone-v1"], default=None,
@@ -228,9 +237,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--no-normalization", action="store_true",
                         help="export without the VecNormalize statistics (a policy trained on raw observations)")
     parser.add_argument("--opset", type=int, default=None, help="ONNX opset (default: the exporter's)")
-    parser.add_argument("--parity-observations", type=int, default=1000,
+    parser.add_argument("--parity-observations", type=number(int, minimum=0), default=1000,
                         help="observations of real episodes for the check against SB3 (0: no check)")
-    parser.add_argument("--tolerance", type=float, default=TOLERANCE, help="largest allowed |difference|")
+    parser.add_argument("--tolerance", type=number(float, minimum=0), default=TOLERANCE,
+                        help="largest allowed |difference|, a number >= 0")
     return parser
 
 
@@ -239,30 +249,33 @@ def main(argv: list[str] | None = None) -> int:
     warnings.filterwarnings("ignore", message=".*QuadCone-v0 is out of date")
     parser = build_parser()
     args = parser.parse_args(argv)
-    if args.out.suffix != ".onnx":
-        parser.error(f"argument --out: expected a .onnx file, got {str(args.out)!r}")
-    if args.parity_observations < 0:
-        parser.error(f"argument --parity-observations: must be >= 0, got {args.parity_observations}")
-    if not args.model.is_file():
-        file_error(parser, f"{args.model}: no such policy file")
+    output_file(parser, "--out", args.out, (".onnx",))
+    input_file(parser, "--model", args.model, "policy file")
     try:
         env_kwargs = None if args.env_kwargs is None else parse_env_kwargs(args.env_kwargs)
     except ValueError as exc:
         parser.error(f"argument --env-kwargs: {exc}")
+    try:
+        env_id, env_kwargs = model_env(args.model, args.env_id, env_kwargs)
+    except artifacts.ArtifactError as exc:
+        file_error(parser, f"--model: {exc}")
+    try:
+        gym.make(env_id, **env_kwargs).close()
+    except (TypeError, ValueError) as exc:
+        env_kwargs_error(parser, exc)
     try:
         import onnx  # noqa: F401
         import onnxruntime  # noqa: F401
         import onnxscript  # noqa: F401
     except ImportError as exc:
         file_error(parser, f"{exc.name} is not installed; install the export extra: pip install -e \".[export]\"")
-    args.out.parent.mkdir(parents=True, exist_ok=True)
     try:
-        info = export(args.model, args.out, env_id=args.env_id, env_kwargs=env_kwargs,
+        info = export(args.model, args.out, env_id=env_id, env_kwargs=env_kwargs,
                       normalization=not args.no_normalization, opset=args.opset)
     except artifacts.ArtifactError as exc:
         file_error(parser, str(exc))
-    except (TypeError, ValueError) as exc:  # bad env keywords, a policy that cannot be exported
-        parser.error(str(exc))
+    except TypeError as exc:  # a policy that cannot be exported
+        file_error(parser, f"--model: {exc}")
     print(f"wrote {args.out}: {info['env_id']} {json.dumps(info['env_kwargs'])}, obs ({info['n_obs']},) float32 "
           f"-> action (8,) in [-1, 1]")
     if args.parity_observations:

@@ -35,7 +35,16 @@ from quadcone_gym import artifacts, scenarios
 from quadcone_gym.render import annotate
 
 import evaluate  # train/evaluate.py: the protocol's policies
-from cli import file_error, parse_env_kwargs, spec_kwargs
+from cli import (
+    ArgumentParser,
+    env_kwargs_error,
+    file_error,
+    input_file,
+    number,
+    output_file,
+    parse_env_kwargs,
+    spec_kwargs,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 FORMATS = (".mp4", ".gif")
@@ -96,8 +105,8 @@ def write(frames: list[NDArray[np.uint8]], out: Path, fps: int) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = ArgumentParser(description=__doc__.split("\n\n")[0],
+                            formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--model", type=Path, default=None,
                         help="policy file (default: models/<mode>/model.zip on v0, models/robust/model.zip on v1)")
     parser.add_argument("--controller", choices=evaluate.CONTROLLERS, default="ppo",
@@ -109,11 +118,15 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--condition", choices=scenarios.CONDITIONS, default=None, help="v1 condition")
     parser.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
                         help="env keyword arguments over the others, values as YAML")
-    parser.add_argument("--seed", type=int, default=evaluate.FIRST_SEED, help="reset seed (default 1000)")
+    parser.add_argument("--seed", type=number(int, minimum=0), default=evaluate.FIRST_SEED,
+                        help="reset seed (default 1000)")
     parser.add_argument("--out", type=Path, required=True, help="file to write: .mp4 or .gif")
-    parser.add_argument("--fps", type=int, default=25, help="frames per second, at most 100 (default 25)")
-    parser.add_argument("--size", type=int, default=320, help="frame width and height in px (default 320)")
-    parser.add_argument("--seconds", type=float, default=None, help="stop after this many seconds of flight")
+    parser.add_argument("--fps", type=number(int, minimum=1, maximum=100), default=25,
+                        help="frames per second, 1-100 (the env runs at 100 Hz; default 25)")
+    parser.add_argument("--size", type=number(int, minimum=64, maximum=2048), default=320,
+                        help="frame width and height in px, 64-2048 (default 320)")
+    parser.add_argument("--seconds", type=number(float, above=0), default=None,
+                        help="stop after this many seconds of flight (> 0)")
     parser.add_argument("--no-normalization", action="store_true", help="the policy on raw observations")
     return parser
 
@@ -122,14 +135,7 @@ def main(argv: list[str] | None = None) -> int:
     warnings.filterwarnings("ignore", message=".*QuadCone-v0 is out of date")
     parser = build_parser()
     args = parser.parse_args(argv)
-    if args.out.suffix not in FORMATS:
-        parser.error(f"argument --out: expected a file ending in {' or '.join(FORMATS)}, got {str(args.out)!r}")
-    if not 1 <= args.fps <= 100:
-        parser.error(f"argument --fps: must be in 1..100 (the env runs at 100 Hz), got {args.fps}")
-    if not 64 <= args.size <= 2048:
-        parser.error(f"argument --size: must be in 64..2048 px, got {args.size}")
-    if args.seconds is not None and not args.seconds > 0:
-        parser.error(f"argument --seconds: must be > 0, got {args.seconds}")
+    output_file(parser, "--out", args.out, FORMATS)
     try:
         cli_kwargs = parse_env_kwargs(args.env_kwargs)
     except ValueError as exc:
@@ -138,9 +144,12 @@ def main(argv: list[str] | None = None) -> int:
     if args.controller == "ppo" and model is None:
         v1 = args.env_id == "QuadCone-v1" or args.pattern is not None or args.condition is not None
         model = ROOT / "models" / ("robust" if v1 else (args.mode or "rotor_loss")) / "model.zip"
-    if model is not None and args.controller == "ppo" and not model.is_file():
-        file_error(parser, f"{model}: no such policy file")
-    env_id, env_kwargs = artifacts.trained_env(model) if args.controller == "ppo" else ("QuadCone-v0", {})
+    if model is not None and args.controller == "ppo":
+        input_file(parser, "--model", model, "policy file")
+    try:
+        env_id, env_kwargs = artifacts.trained_env(model) if args.controller == "ppo" else ("QuadCone-v0", {})
+    except artifacts.ArtifactError as exc:
+        file_error(parser, f"--model: {exc}")
     if args.pattern is not None or args.condition is not None:
         env_id = "QuadCone-v1"
     env_id = args.env_id or env_id
@@ -154,7 +163,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         env = gym.make(env_id, render_mode="rgb_array", render_size=(args.size, args.size), **env_kwargs)
     except (TypeError, ValueError) as exc:
-        parser.error(str(exc))
+        env_kwargs_error(parser, exc)
     try:
         if args.controller == "ppo":
             policy: Any = evaluate.PPOPolicy(model, normalization=not args.no_normalization,
@@ -173,7 +182,6 @@ def main(argv: list[str] | None = None) -> int:
         file_error(parser, 'moviepy is not installed; install the video extra: pip install -e ".[video]"')
     frames, summary = record(env, policy, args.seed, args.fps, title, args.seconds)
     env.close()
-    args.out.parent.mkdir(parents=True, exist_ok=True)
     write(frames, args.out, args.fps)
     print(f"wrote {args.out}: {len(frames)} frames at {args.fps} fps, {summary['steps']} steps "
           f"({summary['steps'] / 100:.2f} s), {env_id} {env_kwargs}, seed {args.seed}, "

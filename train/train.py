@@ -27,6 +27,8 @@ previous file). Written to ``--out``:
 Under ``--run-dir``: ``checkpoints/ppo_<mode>_<steps>_steps.zip`` with
 ``checkpoints/ppo_<mode>_vecnormalize_<steps>_steps.pkl``, taken between rollouts (after an update) once
 every ``--checkpoint-freq`` steps and at the end, and the periodic evaluation's ``eval/evaluations.npz``.
+
+Every bad argument or file is one line with exit status 2 (``train/cli.py``).
 TensorBoard logs go under ``--tensorboard-log``. Training and periodic-evaluation seeds must avoid
 1000-1099, the reset seeds of the reported evaluation.
 
@@ -50,7 +52,8 @@ from __future__ import annotations
 import argparse
 import copy
 import importlib
-import json
+import inspect
+import math
 import os
 import platform
 import shlex
@@ -71,7 +74,15 @@ import quadcone_gym
 from quadcone_gym import _core, artifacts
 from quadcone_gym.sb3 import QuadConeSB3VecEnv
 
-from cli import file_error, parse_env_kwargs, spec_kwargs
+from cli import (
+    ArgumentParser,
+    env_kwargs_error,
+    file_error,
+    output_dir,
+    parse_env_kwargs,
+    spec_kwargs,
+    yaml_error,
+)
 
 HERE = Path(__file__).resolve().parent
 MODES = tuple(_core.MODES)
@@ -82,6 +93,10 @@ RESERVED_SEEDS = range(1000, 1100)
 #: Keys of the YAML file that are not PPO constructor arguments.
 NON_PPO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "normalize_kwargs", "env_kwargs",
                 "vec_env_wrapper", "callback")
+#: PPO constructor arguments that train.py sets from its own options, not from the YAML file.
+PPO_OWN_ARGUMENTS = ("self", "policy", "env", "seed", "device", "tensorboard_log", "verbose", "_init_setup_model")
+#: Integer hyperparameters and their smallest allowed values (stable-baselines3 needs minibatches of 2 or more).
+INTEGER_HYPERPARAMS = {"n_envs": 1, "n_timesteps": 1, "n_steps": 1, "batch_size": 2, "n_epochs": 1}
 #: Options that may accompany --resume: they concern this process, not the run.
 RESUME_OPTIONS = ("--resume", "--no-progress-bar", "--verbose", "--torch-threads", "--device")
 
@@ -89,8 +104,11 @@ RESUME_OPTIONS = ("--resume", "--no-progress-bar", "--verbose", "--torch-threads
 def load_entry(path: Path, env_id: str | None = None) -> tuple[str, dict[str, Any]]:
     """The env id and its hyperparameters in an rl-zoo3-style YAML file: the entry ``env_id``, or the
     file's only entry when ``env_id`` is None."""
-    with open(path) as f:
-        data = yaml.safe_load(f)
+    try:
+        with open(path) as f:
+            data = yaml.safe_load(f)
+    except yaml.YAMLError as exc:
+        raise ValueError(f"{path} is not valid YAML ({yaml_error(exc)})") from None
     if not isinstance(data, dict) or not data:
         raise ValueError(f"{path}: expected a mapping from env id to hyperparameters")
     if env_id is None:
@@ -101,6 +119,8 @@ def load_entry(path: Path, env_id: str | None = None) -> tuple[str, dict[str, An
         raise ValueError(f"{path} has no entry {env_id!r} (it has {', '.join(map(str, data))})")
     if env_id not in ENV_IDS:
         raise ValueError(f"{path}: env id {env_id!r} is not one of {', '.join(ENV_IDS)}")
+    if not isinstance(data[env_id], dict):
+        raise ValueError(f"{path}: the entry {env_id} must be a mapping of hyperparameters, got {data[env_id]!r}")
     hp = dict(data[env_id])
     env_kwargs = hp.get("env_kwargs") or {}
     if not isinstance(env_kwargs, dict):
@@ -139,11 +159,14 @@ def parse_policy_kwargs(value: Any) -> dict[str, Any]:
     if isinstance(value, dict):
         return dict(value)
     if isinstance(value, str):
-        result = eval(value, {"__builtins__": {}}, {"dict": dict, "nn": torch.nn})  # noqa: S307
+        try:
+            result = eval(value, {"__builtins__": {}}, {"dict": dict, "nn": torch.nn})  # noqa: S307
+        except Exception as exc:  # a syntax error, an unknown name
+            raise ValueError(f"policy_kwargs: cannot evaluate {value!r} ({type(exc).__name__}: {exc})") from None
         if not isinstance(result, dict):
-            raise TypeError(f"policy_kwargs must evaluate to a dict, got {result!r}")
+            raise ValueError(f"policy_kwargs must evaluate to a dict, got {result!r}")
         return result
-    raise TypeError(f"policy_kwargs must be a dict or a string, got {value!r}")
+    raise ValueError(f"policy_kwargs must be a dict or a string, got {value!r}")
 
 
 def linear_schedule(start: float) -> Any:
@@ -156,13 +179,31 @@ def linear_schedule(start: float) -> Any:
 
 
 def parse_schedules(ppo_kwargs: dict[str, Any]) -> None:
-    """rl-zoo3's ``lin_<value>`` for ``learning_rate`` and ``clip_range``: a linear schedule from value."""
+    """rl-zoo3's ``lin_<value>`` for ``learning_rate`` and ``clip_range``: a linear schedule from value; the
+    value (or the constant) must be a number > 0."""
     for key in ("learning_rate", "clip_range"):
-        value = ppo_kwargs.get(key)
-        if isinstance(value, str):
-            if not value.startswith("lin_"):
-                raise ValueError(f"{key}: expected a number or lin_<number>, got {value!r}")
-            ppo_kwargs[key] = linear_schedule(float(value[4:]))
+        if key not in ppo_kwargs:
+            continue
+        value = ppo_kwargs[key]
+        text = value[4:] if isinstance(value, str) and value.startswith("lin_") else value
+        try:
+            start = float(text) if isinstance(text, (int, float, str)) and not isinstance(text, bool) else math.nan
+        except ValueError:
+            start = math.nan
+        if not (math.isfinite(start) and start > 0):
+            raise ValueError(f"{key}: expected a number > 0 or lin_<number > 0>, got {value!r}")
+        ppo_kwargs[key] = linear_schedule(start) if isinstance(value, str) else value
+
+
+def integer_hyperparam(hp: dict[str, Any], key: str, default: int) -> int:
+    """The integer hyperparameter ``key`` (`INTEGER_HYPERPARAMS` gives its smallest value), ``default`` when
+    absent; ValueError naming it otherwise."""
+    value = hp.get(key, default)
+    minimum = INTEGER_HYPERPARAMS[key]
+    if (isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value)
+            or value != int(value) or value < minimum):
+        raise ValueError(f"{key} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
 
 
 def check_seed_range(first: int, count: int, what: str) -> None:
@@ -363,19 +404,34 @@ def restore_evaluations(callback: EvalCallback, log: Path, best: dict[str, Any] 
 
 def ppo_arguments(hp: dict[str, Any], n_envs: int) -> tuple[dict[str, Any], bool, dict[str, Any]]:
     """From a YAML entry: PPO's keyword arguments (policy_kwargs and schedules parsed), whether to normalise,
-    and VecNormalize's keyword arguments."""
+    and VecNormalize's keyword arguments.
+    ValueError naming the key for a key that PPO does not take, or a value it cannot use."""
     ppo_kwargs = {k: v for k, v in hp.items() if k not in NON_PPO_KEYS}
+    allowed = set(inspect.signature(PPO.__init__).parameters) - set(PPO_OWN_ARGUMENTS)
+    unknown = sorted(set(ppo_kwargs) - allowed)
+    if unknown:
+        raise ValueError(f"unknown hyperparameter {', '.join(map(str, unknown))} (allowed: PPO's "
+                         f"{', '.join(sorted(allowed))}; and {', '.join(NON_PPO_KEYS)})")
     ppo_kwargs["policy_kwargs"] = parse_policy_kwargs(ppo_kwargs.get("policy_kwargs"))
     parse_schedules(ppo_kwargs)
-    ppo_kwargs["n_steps"] = int(ppo_kwargs.get("n_steps", 2048))
+    ppo_kwargs["n_steps"] = integer_hyperparam(ppo_kwargs, "n_steps", 2048)
+    if ppo_kwargs["n_steps"] * n_envs < 2:
+        raise ValueError(f"n_steps x n_envs must be >= 2 (a rollout of 2 steps or more), got "
+                         f"{ppo_kwargs['n_steps']} x {n_envs}")
+    for key in ("batch_size", "n_epochs"):
+        if key in ppo_kwargs:
+            ppo_kwargs[key] = integer_hyperparam(ppo_kwargs, key, 0)
     # The rollout buffer holds n_steps * n_envs samples; keep batch_size a divisor when --n-envs shrinks it.
     if "batch_size" in ppo_kwargs:
-        ppo_kwargs["batch_size"] = min(int(ppo_kwargs["batch_size"]), ppo_kwargs["n_steps"] * n_envs)
-    return ppo_kwargs, bool(hp.get("normalize", False)), dict(hp.get("normalize_kwargs") or {})
+        ppo_kwargs["batch_size"] = min(ppo_kwargs["batch_size"], ppo_kwargs["n_steps"] * n_envs)
+    norm_kwargs = hp.get("normalize_kwargs") or {}
+    if not isinstance(norm_kwargs, dict):
+        raise ValueError(f"normalize_kwargs must be a mapping, got {norm_kwargs!r}")
+    return ppo_kwargs, bool(hp.get("normalize", False)), dict(norm_kwargs)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = ArgumentParser(
         description="Train PPO (stable-baselines3) on QuadCone-v0 or QuadCone-v1.",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
@@ -447,11 +503,14 @@ def resume_arguments(parser: argparse.ArgumentParser, argv: list[str],
     path = out / "training.json"
     if not path.is_file():
         parser.error(f"--resume: no {path}; give the --out directory of the run to resume")
-    record = json.loads(path.read_text())
+    try:
+        record = artifacts.read_record(path)
+    except artifacts.ArtifactError as exc:
+        file_error(parser, f"--resume: {exc}")
     if "argv" not in record or "status" not in record:
-        parser.error(f"--resume: {path} was written by a train.py that could not resume runs")
+        file_error(parser, f"--resume: {path} was written by a train.py that could not resume runs")
     if record["status"] == "finished":
-        parser.error(f"--resume: the run in {out} has finished ({record['num_timesteps_model']} steps); "
+        parser.error(f"--resume: the run in {out} has finished ({record.get('num_timesteps_model')} steps); "
                      "nothing to resume")
     original = parser.parse_args(record["argv"])
     cwd = Path(record["cwd"])
@@ -493,21 +552,25 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--fresh-statistics only applies to --init-model")
     if args.hyperparams is not None and not args.hyperparams.is_file():
         parser.error(f"--hyperparams: no such file {args.hyperparams}")
+    out: Path = args.out
+    run_dir: Path = args.run_dir or default_run_dir(out)
     torch.set_num_threads(args.torch_threads)
 
     hp_path = args.hyperparams or HERE / "hyperparams" / f"{args.mode or 'rotor_loss'}.yml"
     try:
         env_id, hp = load_entry(hp_path, args.env)
-    except (OSError, ValueError, yaml.YAMLError) as exc:
+    except (OSError, ValueError) as exc:
         parser.error(f"--hyperparams: {exc}")
     try:
         env_kwargs, mode = env_settings(env_id, hp["env_kwargs"], args.mode, parse_env_kwargs(args.env_kwargs))
     except (TypeError, ValueError) as exc:
-        parser.error(f"--env-kwargs: {exc}")
-    n_envs = int(args.n_envs or hp.get("n_envs", 8))
-    total = int(hp["n_timesteps"]) if args.full_budget else int(args.timesteps)
-    if total < 1:
-        raise SystemExit("--timesteps must be >= 1")
+        env_kwargs_error(parser, exc)
+    try:
+        n_envs = int(args.n_envs or integer_hyperparam(hp, "n_envs", 8))
+        total = integer_hyperparam(hp, "n_timesteps", 0) if args.full_budget else int(args.timesteps)
+        ppo_kwargs, normalize, norm_kwargs = ppo_arguments(hp, n_envs)
+    except ValueError as exc:
+        parser.error(f"--hyperparams {hp_path}: {exc}")
     if args.eval_freq is None:
         args.eval_freq = min(50_000, max(total // 5, n_envs))
     if args.checkpoint_freq is None:
@@ -521,15 +584,12 @@ def main(argv: list[str] | None = None) -> int:
                 check_seed_range(first, count, what)
             except ValueError as exc:
                 parser.error(f"{flag}: {exc}")
-    ppo_kwargs, normalize, norm_kwargs = ppo_arguments(hp, n_envs)
     hp_record = hyperparams_record(hp)
     if prior_record is not None and prior_record["hyperparams"] != hp_record:
         parser.error(f"--resume: {hp_path} has changed since the run started; restore it to resume")
 
-    out: Path = args.out
-    out.mkdir(parents=True, exist_ok=True)
-    run_dir = args.run_dir or default_run_dir(out)
-    run_dir.mkdir(parents=True, exist_ok=True)
+    output_dir(parser, "--out", out)
+    output_dir(parser, "--run-dir", run_dir)
 
     # What to start from: the resumed run's latest save, the model to fine-tune, or nothing.
     latest = prior_record.get("latest_save") if prior_record is not None else None
@@ -558,6 +618,10 @@ def main(argv: list[str] | None = None) -> int:
                                     training=True, custom_objects=custom, **load_kw)
         else:
             loaded = None
+    except artifacts.MissingPolicyError as exc:
+        where = (f"--resume: the latest save recorded in {out / 'training.json'}" if latest is not None
+                 else "--init-model")
+        file_error(parser, f"{where}: {exc}")
     except artifacts.MissingStatisticsError as exc:
         hint = ("pass --fresh-statistics to fine-tune it with new statistics" if latest is None
                 else "the save is incomplete")
@@ -570,8 +634,11 @@ def main(argv: list[str] | None = None) -> int:
     else:
         if normalize:
             env = VecNormalize(env, gamma=float(ppo_kwargs.get("gamma", 0.99)), **norm_kwargs)
-        model = PPO(hp.get("policy", "MlpPolicy"), env, seed=seed, device=args.device,
-                    tensorboard_log=tb_log, verbose=args.verbose, **ppo_kwargs)
+        try:
+            model = PPO(hp.get("policy", "MlpPolicy"), env, seed=seed, device=args.device,
+                        tensorboard_log=tb_log, verbose=args.verbose, **ppo_kwargs)
+        except (AssertionError, TypeError, ValueError) as exc:  # stable-baselines3 checks them by assertions
+            parser.error(f"--hyperparams {hp_path}: stable-baselines3's PPO refuses them ({exc})")
 
     command = " ".join(shlex.quote(a) for a in [sys.executable.split("/")[-1], sys.argv[0], *argv])
     start_steps = int(model.num_timesteps)
@@ -579,9 +646,12 @@ def main(argv: list[str] | None = None) -> int:
     if prior_record is None:
         # A fine-tuned model's record carries the whole chain of commands that produced it.
         prior: dict[str, Any] = {}
-        if args.init_model is not None and (args.init_model.parent / "training.json").exists():
-            with open(args.init_model.parent / "training.json") as f:
-                prior = json.load(f)
+        prior_path = args.init_model.parent / "training.json" if args.init_model is not None else None
+        if prior_path is not None and prior_path.exists():
+            try:
+                prior = artifacts.read_record(prior_path)
+            except artifacts.ArtifactError as exc:
+                file_error(parser, f"--init-model: {exc}")
         data: dict[str, Any] = {
             "status": "running",
             "command": command,
