@@ -80,6 +80,12 @@ def statistics_not_a_pickle(tmp: Path) -> Path:
     return path
 
 
+def opsets() -> str:
+    """The opsets export.py writes, as its error names them: 15 to the installed onnx's newest."""
+    onnx = pytest.importorskip("onnx")
+    return f"15..{onnx.defs.onnx_opset_version()}"
+
+
 def truncated_model(tmp: Path) -> Path:
     path = copy_model(tmp)
     path.write_bytes(path.read_bytes()[:4000])
@@ -155,7 +161,8 @@ CASES = [
     case("evaluate.py", "suite-model-missing",
          lambda t, r: ["--suite", "--controllers", "robust", "--model", f"robust={t / 'none.zip'}"],
          "--model", "none.zip"),
-    # export.py (--tolerance: issue 23, item 13)
+    # export.py (--opset: issue 23, item 5; --tolerance: item 13)
+    *(case("export.py", f"opset-{n}", ["--opset", n], "--opset", n, "OPSETS") for n in ("1", "7", "13", "99")),
     case("export.py", "tolerance-nan", ["--tolerance", "nan"], "--tolerance", "nan", ">= 0"),
     case("export.py", "tolerance-negative", ["--tolerance", "-1"], "--tolerance", "-1", ">= 0"),
     case("export.py", "parity-observations-negative", ["--parity-observations", "-1"], "--parity-observations"),
@@ -211,5 +218,6 @@ def test_bad_input_is_one_line_naming_it(script: str, args: Args, named: tuple[s
     assert len(lines) == 1 and "Traceback" not in out.stderr, out.stderr
     assert lines[0].startswith(f"{script}: error: "), out.stderr
     for word in named:
+        word = opsets() if word == "OPSETS" else word
         assert word in lines[0], f"{word!r} not in {lines[0]!r}"
     assert "model.zip.zip" not in lines[0]

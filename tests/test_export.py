@@ -141,6 +141,33 @@ def test_documented_motor_mapping_is_the_envs(exported: tuple[Path, dict]) -> No
 ROTOR_LOSS = str(ROOT / "models" / "rotor_loss" / "model.zip")
 
 
+@pytest.mark.parametrize("opset", [15, 17, 18, "newest"])
+def test_opset_is_the_files(opset: int | str, tmp_path: Path) -> None:
+    """--opset N writes opset N (checked in the file), from 15 to the installed onnx's newest."""
+    import onnx
+
+    n = onnx.defs.onnx_opset_version() if opset == "newest" else int(opset)
+    out = tmp_path / "p.onnx"
+    assert export.main(["--model", ROTOR_LOSS, "--out", str(out), "--opset", str(n), "--parity-observations",
+                        "100"]) == 0
+    assert [(o.domain, o.version) for o in onnx.load(str(out)).opset_import] == [("", n)]
+
+
+@pytest.mark.parametrize("opset", [1, 7, 13, 14, 99])
+def test_an_opset_the_exporter_does_not_write_is_refused_before_writing(opset: int, tmp_path: Path,
+                                                                       capsys: pytest.CaptureFixture[str]) -> None:
+    """The issue's case: --opset 1, 7, 13 and 99 exited 0 with an opset-18 file."""
+    import onnx
+
+    out = tmp_path / "p.onnx"
+    with pytest.raises(SystemExit) as exit_info:
+        export.main(["--model", ROTOR_LOSS, "--out", str(out), "--opset", str(opset)])
+    assert exit_info.value.code == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert f"--opset: must be in 15..{onnx.defs.onnx_opset_version()}" in line and f"got {opset}" in line, line
+    assert not out.exists()
+
+
 @pytest.mark.parametrize("tolerance", ["nan", "-1", "inf"])
 def test_a_bad_tolerance_is_refused_before_writing(tolerance: str, tmp_path: Path,
                                                   capsys: pytest.CaptureFixture[str]) -> None:

@@ -64,6 +64,8 @@ from cli import (
 )
 
 TOLERANCE = 1e-5
+#: The oldest ONNX opset the exporter writes: torch's exporter turns a request for an older one into opset 18.
+MIN_OPSET = 15
 #: Reset seeds of the episodes whose observations the parity check uses (the protocol's first seeds).
 PARITY_SEEDS = (1000, 1001, 1002, 1003)
 ACTION_LAYOUT = [
@@ -166,9 +168,22 @@ def metadata(env_id: str, env_kwargs: dict[str, Any], loaded: Any) -> dict[str, 
     return meta
 
 
+class OpsetError(ValueError):
+    """The exporter wrote another opset than the one asked for."""
+
+
+def opset_range() -> range:
+    """The ONNX opsets `export` writes: from `MIN_OPSET` to the newest the installed onnx package knows."""
+    import onnx
+
+    return range(MIN_OPSET, onnx.defs.onnx_opset_version() + 1)
+
+
 def export(model_path: Path, out: Path, *, env_id: str | None = None, env_kwargs: dict[str, Any] | None = None,
            normalization: bool = True, opset: int | None = None) -> dict[str, Any]:
-    """Writes the ONNX file (atomically) and returns what it holds: env id and kwargs, shapes, metadata."""
+    """Writes the ONNX file (atomically) and returns what it holds: env id and kwargs, shapes, metadata.
+    ``opset`` (default: the exporter's) must be in `opset_range`; the file is checked to have it (`OpsetError`
+    otherwise, before anything is written)."""
     import onnx
     import torch
 
@@ -185,6 +200,10 @@ def export(model_path: Path, out: Path, *, env_id: str | None = None, env_kwargs
                                     dynamic_shapes=({0: torch.export.Dim("batch")},), opset_version=opset,
                                     dynamo=True, verbose=False)
     proto = program.model_proto
+    written = {o.version for o in proto.opset_import if o.domain in ("", "ai.onnx")}
+    if opset is not None and written != {opset}:
+        raise OpsetError(f"--opset: the exporter wrote opset {', '.join(map(str, sorted(written)))} instead of "
+                         f"{opset} (allowed: {opset_range()[0]}..{opset_range()[-1]})")
     onnx.helper.set_model_props(proto, metadata(env_id, env_kwargs, loaded))
     onnx.checker.check_model(proto)
     artifacts.atomic_write_bytes(out, proto.SerializeToString())
@@ -236,7 +255,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="env keyword arguments, values as YAML (default: training.json's)")
     parser.add_argument("--no-normalization", action="store_true",
                         help="export without the VecNormalize statistics (a policy trained on raw observations)")
-    parser.add_argument("--opset", type=int, default=None, help="ONNX opset (default: the exporter's)")
+    parser.add_argument("--opset", type=int, default=None,
+                        help=f"ONNX opset of the file, from {MIN_OPSET} to the newest of the installed onnx "
+                             "package (28 with onnx 1.23); default: the exporter's (18)")
     parser.add_argument("--parity-observations", type=number(int, minimum=0), default=1000,
                         help="observations of real episodes for the check against SB3 (0: no check)")
     parser.add_argument("--tolerance", type=number(float, minimum=0), default=TOLERANCE,
@@ -264,11 +285,15 @@ def main(argv: list[str] | None = None) -> int:
     except (TypeError, ValueError) as exc:
         env_kwargs_error(parser, exc)
     try:
-        import onnx  # noqa: F401
+        import onnx
         import onnxruntime  # noqa: F401
         import onnxscript  # noqa: F401
     except ImportError as exc:
         file_error(parser, f"{exc.name} is not installed; install the export extra: pip install -e \".[export]\"")
+    opsets = opset_range()
+    if args.opset is not None and args.opset not in opsets:
+        parser.error(f"argument --opset: must be in {opsets[0]}..{opsets[-1]} (the opsets written with onnx "
+                     f"{onnx.__version__}), got {args.opset}")
     try:
         info = export(args.model, args.out, env_id=env_id, env_kwargs=env_kwargs,
                       normalization=not args.no_normalization, opset=args.opset)
@@ -276,6 +301,8 @@ def main(argv: list[str] | None = None) -> int:
         file_error(parser, str(exc))
     except TypeError as exc:  # a policy that cannot be exported
         file_error(parser, f"--model: {exc}")
+    except OpsetError as exc:
+        parser.error(str(exc))
     print(f"wrote {args.out}: {info['env_id']} {json.dumps(info['env_kwargs'])}, obs ({info['n_obs']},) float32 "
           f"-> action (8,) in [-1, 1]")
     if args.parity_observations:
