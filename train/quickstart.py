@@ -9,7 +9,7 @@ of `train/hyperparams/quickstart.yml` for their ``n_timesteps`` (the budget that
 inputs and zero action, and prints the fault-mode hover reward and success rate. The committed policies in
 `models/` were trained with `train/train.py` on the full budgets of `train/hyperparams/<mode>.yml`. After
 Ctrl-C during the training, `python train/train.py --resume runs/quickstart/model` finishes it (see
-`train/train.py`).
+`train/train.py`); a second quickstart into the same ``--out`` is refused unless ``--overwrite`` is given.
 """
 
 from __future__ import annotations
@@ -49,6 +49,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--timesteps", type=int, default=budget, help=f"training steps (default: {budget})")
     ap.add_argument("--episodes", type=int, default=100, help="evaluation episodes (default: 100)")
     ap.add_argument("--out", type=Path, default=Path("runs/quickstart"), help="output folder")
+    ap.add_argument("--overwrite", action="store_true",
+                    help="replace the run in <out>/model (train.py refuses a folder that holds one)")
     args = ap.parse_args(argv)
     if args.timesteps < 1:
         ap.error(f"--timesteps must be >= 1, got {args.timesteps}")
@@ -58,7 +60,9 @@ def main(argv: list[str] | None = None) -> int:
     eval_dir = args.out / "evaluation"
     rc = run([sys.executable, str(HERE / "train.py"), "--mode", "rotor_loss", "--hyperparams", str(HYPERPARAMS),
               "--timesteps", str(args.timesteps), "--out", str(model_dir), "--tensorboard-log", "",
-              "--eval-freq", "0", "--torch-threads", "2"])
+              "--eval-freq", "0", "--torch-threads", "2", *(["--overwrite"] if args.overwrite else [])])
+    if rc == 2:  # a usage error, which train.py has reported (e.g. a run already in <out>/model)
+        return rc
     if rc != 0:
         print(f"training stopped (exit code {rc}); finish it and evaluate it with\n"
               f"  python {HERE / 'train.py'} --resume {model_dir}\n"

@@ -3,7 +3,8 @@ protocol at QuadCone-v1's defaults, one row per fault pattern.
 
 Each seed is trained by ``train/train.py --hyperparams HP --full-budget --seed S`` (``--timesteps N`` for a
 reduced budget) into ``<runs>/seed_<S>``, unless that directory already holds a finished run of HP's current
-hyperparameters and that budget, and is then measured by ``train/evaluate.py --suite --conditions defaults
+hyperparameters and that budget (an interrupted one of them is resumed, any other run there is replaced with
+``--overwrite``), and is then measured by ``train/evaluate.py --suite --conditions defaults
 --sweeps none --controllers robust``. The table gives each seed's success per fault pattern, the median and the
 worst seed, and names the seed of the committed policy: its seed (from ``--committed``'s ``training.json``,
 when that records a finished run of HP's hyperparameters at the full budget) is not trained again, its own run
@@ -32,9 +33,10 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 
 
-def finished_run(record: Path, hp: Path, timesteps: int | None) -> dict[str, Any] | None:
-    """The record of a finished run of ``hp``'s current hyperparameters and this budget under ``record``,
-    or None (no run, an unfinished one, or one of other hyperparameters or another budget: trained again)."""
+def finished_run(record: Path, hp: Path, timesteps: int | None, status: str = "finished") -> dict[str, Any] | None:
+    """The record of a finished run (or of another ``status``) of ``hp``'s current hyperparameters and this
+    budget under ``record``, or None (no run, an unfinished one, or one of other hyperparameters or another
+    budget: trained again)."""
     if not record.is_file():
         return None
     done = dict(json.loads(record.read_text()))
@@ -42,20 +44,25 @@ def finished_run(record: Path, hp: Path, timesteps: int | None) -> dict[str, Any
 
     _, entry = train.load_entry(hp)
     budget = timesteps or int(entry["n_timesteps"])
-    if (done.get("status") != "finished" or done.get("hyperparams") != train.hyperparams_record(entry)
+    if (done.get("status") != status or done.get("hyperparams") != train.hyperparams_record(entry)
             or done.get("timesteps") != budget):
         return None
     return done
 
 
 def train_seed(hp: Path, seed: int, out: Path, timesteps: int | None, torch_threads: int) -> dict[str, Any]:
+    """Trains seed ``seed`` into ``out``, unless it holds a finished run of ``hp`` and this budget; an
+    interrupted run of them is resumed, any other run there is replaced (train.py --overwrite)."""
     record = out / "training.json"
     if (done := finished_run(record, hp, timesteps)) is not None:
         return done
     budget = ["--timesteps", str(timesteps)] if timesteps else ["--full-budget"]
     cmd = [sys.executable, str(HERE / "train.py"), "--hyperparams", str(hp), *budget, "--seed", str(seed),
-           "--out", str(out), "--tensorboard-log", "", "--eval-freq", "0", "--no-progress-bar",
+           "--out", str(out), "--tensorboard-log", "", "--eval-freq", "0", "--no-progress-bar", "--overwrite",
            "--torch-threads", str(torch_threads)]
+    if finished_run(record, hp, timesteps, status="interrupted") is not None:
+        cmd = [sys.executable, str(HERE / "train.py"), "--resume", str(out), "--no-progress-bar",
+               "--torch-threads", str(torch_threads)]
     print("+", " ".join(shlex.quote(c) for c in cmd), flush=True)
     subprocess.run(cmd, check=True)
     return dict(json.loads(record.read_text()))

@@ -28,7 +28,10 @@ Under ``--run-dir``: ``checkpoints/ppo_<mode>_<steps>_steps.zip`` with
 ``checkpoints/ppo_<mode>_vecnormalize_<steps>_steps.pkl``, taken between rollouts (after an update) once
 every ``--checkpoint-freq`` steps and at the end, and the periodic evaluation's ``eval/evaluations.npz``.
 
-Every bad argument or file is one line with exit status 2 (``train/cli.py``).
+A folder that holds a run is never written over: ``--out`` with a ``training.json``, a model or statistics (or
+a ``--run-dir`` with checkpoints or an evaluation log) is refused with one line naming the run and its status;
+``--resume`` continues it, ``--overwrite`` deletes its files and starts anew. Every bad argument or file is one
+line with exit status 2 (``train/cli.py``).
 TensorBoard logs go under ``--tensorboard-log``. Training and periodic-evaluation seeds must avoid
 1000-1099, the reset seeds of the reported evaluation.
 
@@ -99,6 +102,8 @@ PPO_OWN_ARGUMENTS = ("self", "policy", "env", "seed", "device", "tensorboard_log
 INTEGER_HYPERPARAMS = {"n_envs": 1, "n_timesteps": 1, "n_steps": 1, "batch_size": 2, "n_epochs": 1}
 #: Options that may accompany --resume: they concern this process, not the run.
 RESUME_OPTIONS = ("--resume", "--no-progress-bar", "--verbose", "--torch-threads", "--device")
+#: The files of a run in its --out directory (checkpoints and the evaluation log are under --run-dir).
+RUN_FILES = ("training.json", "model.zip", "vecnormalize.pkl", "best_model.zip", "best_vecnormalize.pkl")
 
 
 def load_entry(path: Path, env_id: str | None = None) -> tuple[str, dict[str, Any]]:
@@ -451,7 +456,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--n-envs", type=int, default=None, help="parallel envs (default: YAML n_envs)")
     p.add_argument("--seed", type=int, default=0,
                    help="training seed (sub-env i is reset with seed+i; must avoid 1000-1099)")
-    p.add_argument("--out", type=Path, default=Path("runs/demo"), help="directory for the trained policy")
+    p.add_argument("--out", type=Path, default=Path("runs/demo"),
+                   help="directory for the trained policy; one that holds a run (or a --run-dir that holds its "
+                        "checkpoints or evaluations) is refused, see --resume and --overwrite")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace the run in --out: its files (training.json, the models and statistics, the "
+                        "checkpoints and evaluation log under --run-dir) are deleted before training starts")
     p.add_argument("--run-dir", type=Path, default=None,
                    help="directory for checkpoints and evaluation logs (default: --out when it lies "
                         "under a runs/ directory, else runs/<name of --out>)")
@@ -527,7 +537,47 @@ def resume_arguments(parser: argparse.ArgumentParser, argv: list[str],
     for name in ("no_progress_bar", "verbose", "torch_threads", "device"):
         setattr(original, name, getattr(args, name))
     original.resume = out
+    original.overwrite = False  # the run's own --overwrite replaced what was there before it, not itself
     return original, record
+
+
+def run_files(out: Path, run_dir: Path) -> list[Path]:
+    """The files of a run in ``out`` (`RUN_FILES`) and under ``run_dir`` (checkpoints, the evaluation log):
+    what a new run there would replace."""
+    found = [out / name for name in RUN_FILES if (out / name).is_file()]
+    checkpoints = run_dir / "checkpoints"
+    if checkpoints.is_dir():
+        found += sorted(p for p in checkpoints.iterdir()
+                        if p.is_file() and p.suffix in (".zip", ".pkl") and p.stem.endswith("_steps"))
+    log = run_dir / "eval" / "evaluations.npz"
+    if log.is_file():
+        found.append(log)
+    return found
+
+
+def existing_run(out: Path, run_dir: Path) -> str | None:
+    """Why a new run may not write into ``out`` and ``run_dir`` (the run there, its status, and what to do
+    instead), or None when they hold no run."""
+    files = run_files(out, run_dir)
+    if not files:
+        return None
+    replace = "pass --overwrite to replace it"
+    record_path = out / "training.json"
+    if record_path in files:
+        try:
+            record = artifacts.read_record(record_path)
+        except artifacts.ArtifactError:
+            return f"--out {out} holds a run whose {record_path} is unreadable; choose another --out, or {replace}"
+        status = str(record.get("status", "of unknown status"))
+        steps = f"{record.get('num_timesteps_model')} of {record.get('target_timesteps', record.get('timesteps'))}"
+        if status != "finished" and "argv" in record:
+            return (f"--out {out} holds a run, {status} at {steps} steps (resumable): continue it with "
+                    f"--resume {out}, or {replace}")
+        return (f"--out {out} holds a run, {status} at {steps} steps; choose another --out (--init-model "
+                f"{out / 'model.zip'} fine-tunes it), or {replace}")
+    where = "--out" if files[0].parent == out else "--run-dir"
+    names = ", ".join(str(f) for f in files[:3]) + (f" and {len(files) - 3} more" if len(files) > 3 else "")
+    return f"{where} holds files of another run ({names}); choose another --out or --run-dir, or {replace}"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -554,6 +604,10 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--hyperparams: no such file {args.hyperparams}")
     out: Path = args.out
     run_dir: Path = args.run_dir or default_run_dir(out)
+    if prior_record is None:
+        refusal = existing_run(out, run_dir)
+        if refusal is not None and not args.overwrite:
+            file_error(parser, refusal)
     torch.set_num_threads(args.torch_threads)
 
     hp_path = args.hyperparams or HERE / "hyperparams" / f"{args.mode or 'rotor_loss'}.yml"
@@ -588,6 +642,9 @@ def main(argv: list[str] | None = None) -> int:
     if prior_record is not None and prior_record["hyperparams"] != hp_record:
         parser.error(f"--resume: {hp_path} has changed since the run started; restore it to resume")
 
+    if prior_record is None and args.overwrite:
+        for path in run_files(out, run_dir):
+            path.unlink()
     output_dir(parser, "--out", out)
     output_dir(parser, "--run-dir", run_dir)
 
