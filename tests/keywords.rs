@@ -338,3 +338,68 @@ fn a_gust_is_a_one_minus_cosine_pulse_inside_its_window() {
     assert_eq!(w.at(g.onset - 1e-6).force.norm(), 0.0);
     assert_eq!(w.at(g.onset + g.duration + 1e-6).force.norm(), 0.0);
 }
+
+#[test]
+fn stuck_cones_and_target_are_set_and_read_back() {
+    let c = build(&[("stuck_cones", Value::List(vec![Value::Int(2), Value::Int(4)]))]).unwrap();
+    assert_eq!(c.faults.stuck_cones, [false, true, false, true]);
+    assert_eq!(
+        c.get("stuck_cones"),
+        Some(Value::List(vec![Value::Int(2), Value::Int(4)]))
+    );
+    let c = build(&[("target", list(&[0.5, -1.0, 2.0]))]).unwrap();
+    assert_eq!(c.target, [0.5, -1.0, 2.0]);
+    assert_eq!(c.get("target"), Some(list(&[0.5, -1.0, 2.0])));
+    // A negative sensor or disturbance figure is refused by its name.
+    for key in [
+        "noise_position",
+        "bias_body_rates",
+        "wind_max",
+        "gust_max",
+        "gust_moment_max",
+    ] {
+        assert!(message(build(&[(key, f(-1e-9))])).starts_with(key));
+    }
+}
+
+#[test]
+fn disturbances_are_active_exactly_when_a_part_is_on() {
+    let off = Disturbances {
+        gusts: 2,
+        ..Disturbances::default()
+    };
+    assert!(!off.is_active());
+    assert!(Disturbances { wind_max: 0.1, ..off }.is_active());
+    assert!(Disturbances { gust_max: 0.1, ..off }.is_active());
+    assert!(Disturbances {
+        gust_moment_max: 0.01,
+        ..off
+    }
+    .is_active());
+    assert!(!Disturbances {
+        gust_max: 0.1,
+        gusts: 0,
+        ..off
+    }
+    .is_active());
+}
+
+#[test]
+fn the_steady_wind_is_horizontal_and_fills_zero_to_wind_max_times_the_weight() {
+    let d = Disturbances {
+        wind_max: 0.2,
+        ..Disturbances::default()
+    };
+    let weight = 4.2;
+    let mut rng = ChaCha12Rng::seed_from_u64(21);
+    let mags: Vec<f64> = (0..500)
+        .map(|_| {
+            let w = d.draw(weight, &mut rng).wind;
+            assert_eq!(w.z, 0.0);
+            w.norm()
+        })
+        .collect();
+    let (lo, hi) = mags.iter().fold((f64::MAX, 0.0f64), |(a, b), m| (a.min(*m), b.max(*m)));
+    assert!(hi <= 0.2 * weight * (1.0 + 1e-12) && hi > 0.19 * weight, "{hi}");
+    assert!(lo < 0.01 * weight, "{lo}");
+}

@@ -208,14 +208,6 @@ fn real(name: &str, v: &Value) -> Result<f64, Error> {
     }
 }
 
-fn non_negative(name: &str, v: &Value) -> Result<f64, Error> {
-    let x = real(name, v)?;
-    if !(x.is_finite() && x >= 0.0) {
-        return Err(Error::invalid(name, x, "must be finite and >= 0"));
-    }
-    Ok(x)
-}
-
 fn reals<const N: usize>(name: &str, v: &Value) -> Result<[f64; N], Error> {
     match v {
         Value::List(items) if items.len() == N => {
@@ -548,18 +540,19 @@ impl EnvConfig {
         if *v == Value::None {
             return Ok(());
         }
+        // The ranges of the sensor and disturbance figures are checked by `validated`, with the others.
         if let Some(g) = name
             .strip_prefix("noise_")
             .and_then(|g| SENSOR_GROUPS.iter().position(|x| *x == g))
         {
-            self.sensors.noise[g] = non_negative(name, v)?;
+            self.sensors.noise[g] = real(name, v)?;
             return Ok(());
         }
         if let Some(g) = name
             .strip_prefix("bias_")
             .and_then(|g| SENSOR_GROUPS.iter().position(|x| *x == g))
         {
-            self.sensors.bias[g] = non_negative(name, v)?;
+            self.sensors.bias[g] = real(name, v)?;
             return Ok(());
         }
         match name {
@@ -614,9 +607,9 @@ impl EnvConfig {
             "randomize_k_f" => self.randomization.k_f = real(name, v)?,
             "randomize_k_m" => self.randomization.k_m = real(name, v)?,
             "randomize_arm_length" => self.randomization.arm_length = real(name, v)?,
-            "wind_max" => self.disturbances.wind_max = non_negative(name, v)?,
-            "gust_max" => self.disturbances.gust_max = non_negative(name, v)?,
-            "gust_moment_max" => self.disturbances.gust_moment_max = non_negative(name, v)?,
+            "wind_max" => self.disturbances.wind_max = real(name, v)?,
+            "gust_max" => self.disturbances.gust_max = real(name, v)?,
+            "gust_moment_max" => self.disturbances.gust_moment_max = real(name, v)?,
             "gusts" => self.disturbances.gusts = int_in(name, v, 0, MAX_GUSTS as i64)?,
             "gust_duration" => self.disturbances.gust_duration = range(name, v, true)?,
             "disturbance_horizon" => self.disturbances.horizon = real(name, v)?,
