@@ -1,4 +1,6 @@
-"""train/train.py loses nothing: a run's folder is never overwritten without --overwrite."""
+"""train/train.py loses nothing and records what it does: a run's folder is never overwritten without
+--overwrite, the budget is what PPO trains (whole rollouts), and the periodic evaluation runs between updates
+on one schedule that a resumed run keeps."""
 
 from __future__ import annotations
 
@@ -67,6 +69,17 @@ def stop_when(proc: subprocess.Popen[bytes], sig: signal.Signals, ready: Any, ti
         time.sleep(0.01)
     proc.send_signal(sig)
     proc.communicate(timeout=120)
+
+
+def schedule(start: int, freq: int, end: int, rollout: int = ROLLOUT) -> list[int]:
+    """The evaluations of a run from ``start`` to ``end``: at the first update boundary (a multiple of the
+    rollout) at or after each multiple of ``freq`` from the start, and at the end when one is due there."""
+    due, out = start + freq, []
+    for boundary in range(start + rollout, end + 1, rollout):
+        if boundary >= due:
+            out.append(boundary)
+            due = start + ((boundary - start) // freq + 1) * freq
+    return out
 
 
 @pytest.fixture(scope="module")
@@ -154,3 +167,66 @@ def test_resume_of_a_run_started_with_overwrite_keeps_its_files(tmp_path: Path) 
                    check=True, timeout=300, capture_output=True)
     assert evaluations(out)[: len(kept)] == kept
     assert set(checkpoints) <= {p.name for p in (out / "checkpoints").iterdir()}
+
+
+# --- the budget and the evaluation schedule (issue 23, item 10) ----------------------------------------------
+
+
+def test_timesteps_are_rounded_up_to_whole_rollouts_with_one_evaluation_per_due_update(tmp_path: Path) -> None:
+    """The issue's case: --timesteps 1000 with rotor_loss's 16 envs x 512 steps trained 8192 steps and ran 42
+    evaluations, 12 calls of env.step (192 steps) apart, all but one of the same policy within the one rollout.
+    Now the budget is the rollout it needs, recorded as such, and the policy is evaluated after its update."""
+    out = tmp_path / "runs" / "rl"
+    r = subprocess.run([sys.executable, str(TRAIN), "--mode", "rotor_loss", "--timesteps", "1000", "--out", str(out),
+                        "--tensorboard-log", "", "--no-progress-bar", "--eval-episodes", "1"],
+                       cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    rec = record(out)
+    assert rec["timesteps"] == 1000 and rec["rollout_timesteps"] == 16 * 512
+    assert rec["target_timesteps"] == rec["num_timesteps_model"] == 8192
+    assert evaluations(out) == [8192]
+    assert [p.name for p in sorted((out / "checkpoints").glob("*.zip"))] == ["ppo_rotor_loss_8192_steps.zip"]
+    assert "trained 8192 steps" in r.stdout
+    help_text = subprocess.run([sys.executable, str(TRAIN), "--help"], capture_output=True, text=True,
+                               timeout=120).stdout
+    assert "rounded up to whole rollouts" in " ".join(help_text.split())
+
+
+@pytest.mark.parametrize("eval_freq", [ROLLOUT, 300])
+def test_schedule_of_an_uninterrupted_run(eval_freq: int, tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    subprocess.run(train_command(out, "--eval-freq", str(eval_freq), "--checkpoint-freq", "0",
+                                 timesteps=8 * ROLLOUT - 100), cwd=tmp_path, check=True, timeout=300,
+                   capture_output=True)
+    assert record(out)["target_timesteps"] == 8 * ROLLOUT
+    assert evaluations(out) == schedule(0, eval_freq, 8 * ROLLOUT)
+
+
+@pytest.mark.parametrize(("sig", "eval_freq"), [(signal.SIGKILL, ROLLOUT), (signal.SIGKILL, 300), (signal.SIGINT, 300)],
+                         ids=["SIGKILL-every-rollout", "SIGKILL-every-300", "SIGINT-every-300"])
+def test_a_resumed_run_keeps_the_evaluations_of_its_kept_steps_on_the_original_schedule(
+        sig: signal.Signals, eval_freq: int, tmp_path: Path) -> None:
+    """Killed after a checkpoint and after some evaluations past it (whose steps the resumed run drops), or
+    interrupted mid-rollout; evaluated every rollout, or every 300 steps (not a multiple of the rollout). The
+    issue's log after a resume kept the dropped steps' evaluations and moved the schedule (..., 16000, 20000,
+    20384, 24384)."""
+    out = tmp_path / "run"
+    proc = subprocess.Popen(train_command(out, "--eval-freq", str(eval_freq), "--checkpoint-freq", "2048"),
+                            cwd=tmp_path, stderr=subprocess.DEVNULL)
+
+    def ready() -> bool:
+        saved = latest_save(out)
+        return saved is not None and any(t > saved for t in evaluations(out)) if sig == signal.SIGKILL \
+            else saved is not None and len(evaluations(out)) >= 3
+
+    stop_when(proc, sig, ready)
+    saved = latest_save(out)
+    assert saved is not None and saved < BUDGET
+    if sig == signal.SIGKILL:
+        assert any(t > saved for t in evaluations(out))  # evaluations of steps the resumed run drops
+    subprocess.run([sys.executable, str(TRAIN), "--resume", str(out), "--no-progress-bar"], cwd=tmp_path,
+                   check=True, timeout=300, capture_output=True)
+    assert record(out)["num_timesteps_model"] == BUDGET
+    assert evaluations(out) == schedule(0, eval_freq, BUDGET)
+    with np.load(out / "eval" / "evaluations.npz") as log:
+        assert log["results"].shape == log["ep_lengths"].shape == (len(schedule(0, eval_freq, BUDGET)), 1)

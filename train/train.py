@@ -26,7 +26,12 @@ previous file). Written to ``--out``:
 
 Under ``--run-dir``: ``checkpoints/ppo_<mode>_<steps>_steps.zip`` with
 ``checkpoints/ppo_<mode>_vecnormalize_<steps>_steps.pkl``, taken between rollouts (after an update) once
-every ``--checkpoint-freq`` steps and at the end, and the periodic evaluation's ``eval/evaluations.npz``.
+every ``--checkpoint-freq`` steps and at the end, and the periodic evaluation's ``eval/evaluations.npz``,
+also between rollouts, once every ``--eval-freq`` steps and at the end (`RolloutEvalCallback`).
+
+PPO collects whole rollouts of ``n_steps x n_envs`` steps: the budget (``--timesteps`` or ``n_timesteps``) is
+rounded up to them and trained exactly, so that the learning-rate and clip-range schedules end at the last
+update; ``training.json`` records ``timesteps`` as given, ``rollout_timesteps`` and ``target_timesteps``.
 
 A folder that holds a run is never written over: ``--out`` with a ``training.json``, a model or statistics (or
 a ``--run-dir`` with checkpoints or an evaluation log) is refused with one line naming the run and its status;
@@ -41,7 +46,8 @@ dropped) as ``model.zip`` and ``vecnormalize.pkl``, marks ``training.json`` inte
 128 + the signal number. A second signal stops at once, without saving. ``--resume OUT`` continues the
 run whose ``--out`` is OUT from its latest save (the interrupted save, or the latest checkpoint after a
 kill): weights, statistics, step counter and schedules, with the run's own settings, up to its original
-budget; ``training.json`` records each segment of the chain.
+budget; ``training.json`` records each segment of the chain, and the evaluation log those of the steps the
+resumed run keeps.
 
 Example::
 
@@ -56,6 +62,7 @@ import argparse
 import copy
 import importlib
 import inspect
+import io
 import math
 import os
 import platform
@@ -81,6 +88,7 @@ from cli import (
     ArgumentParser,
     env_kwargs_error,
     file_error,
+    one_line,
     output_dir,
     parse_env_kwargs,
     spec_kwargs,
@@ -281,6 +289,12 @@ def make_vec_env(env_id: str, env_kwargs: dict[str, Any], n_envs: int, seed: int
     return VecMonitor(venv)
 
 
+def next_due(start: int, freq: int, steps: int) -> int:
+    """The first multiple of ``freq`` steps from ``start`` after ``steps``: when a periodic save or evaluation
+    is next due (it happens at the first update boundary at or after it)."""
+    return start + ((steps - start) // freq + 1) * freq
+
+
 class RunRecord:
     """``training.json`` of a run: kept in memory and rewritten atomically whenever it changes."""
 
@@ -328,11 +342,8 @@ class RunSaver(BaseCallback):
     def request_stop(self, signum: int) -> None:
         self.signal = signum
 
-    def next_checkpoint_after(self, steps: int) -> int:
-        return self.start + ((steps - self.start) // self.freq + 1) * self.freq
-
     def _on_training_start(self) -> None:
-        self.next_checkpoint = self.next_checkpoint_after(self.model.num_timesteps) if self.freq else None
+        self.next_checkpoint = next_due(self.start, self.freq, self.model.num_timesteps) if self.freq else None
 
     def _on_rollout_start(self) -> None:
         vn = self.model.get_vec_normalize_env()
@@ -353,7 +364,7 @@ class RunSaver(BaseCallback):
         self.checkpoint_dir.mkdir(parents=True, exist_ok=True)
         path, _ = artifacts.save(self.model, artifacts.checkpoint_path(self.checkpoint_dir, self.prefix, steps),
                                  self.model.get_vec_normalize_env())
-        self.next_checkpoint = self.next_checkpoint_after(steps)
+        self.next_checkpoint = next_due(self.start, self.freq, steps)
         self.saved(path, steps)
 
     def saved(self, path: Path, steps: int, **fields: Any) -> None:
@@ -390,21 +401,62 @@ class SaveBestCallback(BaseCallback):
         return True
 
 
-def restore_evaluations(callback: EvalCallback, log: Path, best: dict[str, Any] | None) -> None:
-    """A resumed run's EvalCallback continues the evaluation log and the best return so far."""
-    if best is not None:
-        callback.best_mean_reward = float(best["mean_reward"])
-    if not log.is_file():
-        return
-    try:
-        with np.load(log) as d:
-            timesteps, results, lengths = d["timesteps"], d["results"], d["ep_lengths"]
-    except Exception as exc:  # a log cut by a kill: keep going without it
-        print(f"warning: could not read {log} ({exc}); the evaluation log restarts", file=sys.stderr)
-        return
-    callback.evaluations_timesteps = [int(t) for t in timesteps]
-    callback.evaluations_results = [[float(r) for r in row] for row in results]
-    callback.evaluations_length = [[int(n) for n in row] for row in lengths]
+class RolloutEvalCallback(EvalCallback):
+    """stable-baselines3's periodic evaluation, run between rollouts instead of every ``eval_freq`` calls of
+    ``env.step``.
+
+    The policy changes only at an update: evaluations within a rollout would evaluate the same policy again
+    (a short budget of one long rollout made dozens of them) and land off the update boundaries. Here an
+    evaluation runs at the first update boundary at or after each multiple of ``freq`` steps from the run's
+    ``start``, like the checkpoints, and at the end of training when one is due (`evaluate_if_due`), so the
+    schedule depends only on the run's start, ``freq`` and the rollout size, and a resumed run keeps it."""
+
+    def __init__(self, eval_env: VecEnv, *, start: int, freq: int, **kwargs: Any) -> None:
+        super().__init__(eval_env, eval_freq=1, **kwargs)
+        self.start = start
+        self.freq = freq
+        self.next_evaluation = start + freq
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_rollout_start(self) -> None:
+        self.evaluate_if_due()
+
+    def evaluate_if_due(self) -> None:
+        """Evaluates the current policy (EvalCallback's evaluation, log and best model) if one is due."""
+        steps = int(self.model.num_timesteps)
+        if steps < self.next_evaluation:
+            return
+        self.next_evaluation = next_due(self.start, self.freq, steps)
+        self.num_timesteps = steps
+        super()._on_step()
+
+    def restore(self, log: Path, best: dict[str, Any] | None, steps: int) -> None:
+        """A resumed run continues the evaluation log of the steps it keeps (those up to its save at ``steps``;
+        the evaluations after it are of dropped steps), rewritten as such, its schedule, and the best return."""
+        if best is not None:
+            self.best_mean_reward = float(best["mean_reward"])
+        if not log.is_file():
+            return
+        try:
+            with np.load(log) as d:
+                timesteps, results, lengths = d["timesteps"], d["results"], d["ep_lengths"]
+        except Exception as exc:  # a log cut by a kill: keep going without it
+            print(f"warning: could not read {log} ({one_line(str(exc))}); the evaluation log restarts",
+                  file=sys.stderr)
+            return
+        keep = [i for i, t in enumerate(timesteps) if int(t) <= steps]
+        self.evaluations_timesteps = [int(timesteps[i]) for i in keep]
+        self.evaluations_results = [[float(r) for r in results[i]] for i in keep]
+        self.evaluations_length = [[int(n) for n in lengths[i]] for i in keep]
+        if self.evaluations_timesteps:
+            self.next_evaluation = next_due(self.start, self.freq, self.evaluations_timesteps[-1])
+        buf = io.BytesIO()
+        np.savez(buf, timesteps=np.array(self.evaluations_timesteps, dtype=np.int64),
+                 results=np.array(self.evaluations_results, dtype=np.float64).reshape(len(keep), -1),
+                 ep_lengths=np.array(self.evaluations_length, dtype=np.int64).reshape(len(keep), -1))
+        artifacts.atomic_write_bytes(log, buf.getvalue())
 
 
 def ppo_arguments(hp: dict[str, Any], n_envs: int) -> tuple[dict[str, Any], bool, dict[str, Any]]:
@@ -450,9 +502,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--env-kwargs", nargs="+", default=[], metavar="KEY=VALUE",
                    help="env keyword arguments over the YAML's env_kwargs and --mode (values are YAML)")
     p.add_argument("--timesteps", type=int, default=20_000,
-                   help="environment steps to train (a short demo budget; see --full-budget)")
+                   help="environment steps to train (a short demo budget; see --full-budget), rounded up to "
+                        "whole rollouts of n_steps x n_envs steps, as PPO collects them (training.json: "
+                        "timesteps as given, rollout_timesteps, and target_timesteps, the step count trained to)")
     p.add_argument("--full-budget", action="store_true",
-                   help="train for the YAML n_timesteps instead of --timesteps")
+                   help="train for the YAML n_timesteps instead of --timesteps (rounded up the same way)")
     p.add_argument("--n-envs", type=int, default=None, help="parallel envs (default: YAML n_envs)")
     p.add_argument("--seed", type=int, default=0,
                    help="training seed (sub-env i is reset with seed+i; must avoid 1000-1099)")
@@ -478,8 +532,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "its own settings, up to its original budget (only --no-progress-bar, --verbose, "
                         "--torch-threads and --device may be given beside it)")
     p.add_argument("--eval-freq", type=int, default=None,
-                   help="evaluate every this many environment steps (0 to disable; default: a fifth of "
-                        "the budget, at most 50000)")
+                   help="evaluate every this many environment steps, at the next update (0 to disable; "
+                        "default: a fifth of the budget, at most 50000), and at the end when one is due")
     p.add_argument("--eval-episodes", type=int, default=20, help="episodes per periodic evaluation")
     p.add_argument("--eval-seed", type=int, default=5000,
                    help="first reset seed of the periodic evaluation env (must avoid 1000-1099)")
@@ -625,6 +679,9 @@ def main(argv: list[str] | None = None) -> int:
         ppo_kwargs, normalize, norm_kwargs = ppo_arguments(hp, n_envs)
     except ValueError as exc:
         parser.error(f"--hyperparams {hp_path}: {exc}")
+    # PPO collects whole rollouts: the budget is rounded up to them, and the run trains exactly that.
+    rollout = int(ppo_kwargs["n_steps"]) * n_envs
+    budget = -(-total // rollout) * rollout
     if args.eval_freq is None:
         args.eval_freq = min(50_000, max(total // 5, n_envs))
     if args.checkpoint_freq is None:
@@ -718,8 +775,9 @@ def main(argv: list[str] | None = None) -> int:
             "env_kwargs": env_kwargs,
             "mode": mode,
             "timesteps": total,
+            "rollout_timesteps": rollout,
             "start_timesteps": start_steps,
-            "target_timesteps": start_steps + total,
+            "target_timesteps": start_steps + budget,
             "num_timesteps_model": start_steps,
             "n_envs": n_envs,
             "seed": args.seed,
@@ -732,7 +790,7 @@ def main(argv: list[str] | None = None) -> int:
             "latest_save": None,
             "segments": [],
             "commands": [*prior.get("commands", [prior["command"]] if "command" in prior else []), command],
-            "total_timesteps": int(prior.get("total_timesteps", prior.get("timesteps", 0))) + total,
+            "total_timesteps": int(prior.get("total_timesteps", prior.get("timesteps", 0))) + budget,
             "prior_wall_time_s": float(prior.get("total_wall_time_s", prior.get("wall_time_s", 0.0))),
         }
     else:
@@ -755,19 +813,20 @@ def main(argv: list[str] | None = None) -> int:
     saver = RunSaver(record, out, run_dir / "checkpoints", f"ppo_{mode}", int(data["start_timesteps"]),
                      args.checkpoint_freq, started)
     callbacks: list[BaseCallback] = [*yaml_cbs, saver]
+    evaluation: RolloutEvalCallback | None = None
     if args.eval_freq > 0:
         eval_env: VecEnv = make_vec_env(env_id, env_kwargs, 1, args.eval_seed)
         if normalize:
             eval_env = VecNormalize(eval_env, training=False, norm_reward=False,
                                     gamma=float(ppo_kwargs.get("gamma", 0.99)))
         eval_dir = run_dir / "eval"
-        eval_callback = EvalCallback(
-            eval_env, n_eval_episodes=args.eval_episodes, eval_freq=max(args.eval_freq // n_envs, 1),
+        evaluation = RolloutEvalCallback(
+            eval_env, start=int(data["start_timesteps"]), freq=args.eval_freq, n_eval_episodes=args.eval_episodes,
             deterministic=True, best_model_save_path=None, log_path=str(eval_dir),
             callback_on_new_best=SaveBestCallback(out, record), verbose=args.verbose)
         if prior_record is not None:
-            restore_evaluations(eval_callback, eval_dir / "evaluations.npz", data.get("best_model"))
-        callbacks.append(eval_callback)
+            evaluation.restore(eval_dir / "evaluations.npz", data.get("best_model"), start_steps)
+        callbacks.append(evaluation)
 
     def on_signal(signum: int, frame: Any) -> None:
         saver.request_stop(signum)
@@ -779,14 +838,15 @@ def main(argv: list[str] | None = None) -> int:
     previous_handlers = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         return train_and_save(model, CallbackList(callbacks), saver, record, target, fresh=loaded is None,
-                              args=args, mode=mode)
+                              args=args, mode=mode, evaluation=evaluation)
     finally:
         for s, h in previous_handlers.items():
             signal.signal(s, h)
 
 
 def train_and_save(model: Any, callback: CallbackList, saver: RunSaver, record: RunRecord, target: int, *,
-                   fresh: bool, args: argparse.Namespace, mode: str) -> int:
+                   fresh: bool, args: argparse.Namespace, mode: str,
+                   evaluation: RolloutEvalCallback | None = None) -> int:
     """Trains up to ``target`` steps and saves the result; a stop signal saves the state to resume from."""
     out = saver.out
     started = time.time()
@@ -803,6 +863,8 @@ def train_and_save(model: Any, callback: CallbackList, saver: RunSaver, record: 
             return 130
         if not saver.stopped:
             saver.checkpoint_if_due()
+            if evaluation is not None:
+                evaluation.evaluate_if_due()
     wall = time.time() - started
     vn = model.get_vec_normalize_env()
     if saver.stopped:
