@@ -98,9 +98,9 @@ def test_conditions_put_each_part_at_its_bound_and_beyond() -> None:
 def test_action_rate_penalty_charges_the_change_of_the_clipped_action() -> None:
     """Over 5-step episodes (so that autoresets happen): the penalty is weight * mean |Δa| of the clipped
     actions, nothing on an episode's first step, and the env's own reward otherwise unchanged."""
-    base = QuadConeSB3VecEnv(3, preset="v1", max_episode_steps=5)
+    base = QuadConeSB3VecEnv(3, preset="v1", max_episode_steps=5, fault_window=(0.01, 0.04))
     base.seed(7)
-    ref = QuadConeSB3VecEnv(3, preset="v1", max_episode_steps=5)
+    ref = QuadConeSB3VecEnv(3, preset="v1", max_episode_steps=5, fault_window=(0.01, 0.04))
     ref.seed(7)
     env = ActionRatePenalty(base, 0.5)
     env.reset()

@@ -258,7 +258,10 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     Every keyword below is checked once, in the Rust core: an unknown name or a value of the wrong kind
     raises `TypeError`, a bad value `ValueError`, each naming the argument. v0 is `preset="v0"` with its
-    defaults; v1 is `preset="v1"`, whose values are in the last column. Any keyword overrides the preset.
+    defaults; v1 is `preset="v1"`, whose values are in the last column. Any keyword overrides the preset;
+    where two act on the same quantity (a motor time constant and `motor_tau_range`, a nominal value and its
+    `randomize_*` width, `failed_rotors` and `fault_pattern_weights`), the one passed is applied or the pair
+    is refused, naming both (docs/SCENARIO.md). `motor_tau_range=None` switches the lag draw off.
 
 {arguments_table}
 
