@@ -403,3 +403,21 @@ fn the_steady_wind_is_horizontal_and_fills_zero_to_wind_max_times_the_weight() {
     assert!(hi <= 0.2 * weight * (1.0 + 1e-12) && hi > 0.19 * weight, "{hi}");
     assert!(lo < 0.01 * weight, "{lo}");
 }
+
+#[test]
+fn a_list_keyword_of_the_wrong_length_is_refused_by_name() {
+    for (key, n) in [
+        ("target", 3),
+        ("fault_window", 2),
+        ("rotor_effectiveness", 4),
+        ("body_inertia", 3),
+    ] {
+        for len in [0, n - 1, n + 1] {
+            let err = message(build(&[(key, list(&vec![0.5; len]))]));
+            assert!(
+                err.starts_with(key) && err.contains(&format!("must have {n} entries, got {len}")),
+                "{err}"
+            );
+        }
+    }
+}
