@@ -421,3 +421,50 @@ fn a_list_keyword_of_the_wrong_length_is_refused_by_name() {
         }
     }
 }
+
+#[test]
+fn the_observation_layout_is_read_back() {
+    assert_eq!(build(&[]).unwrap().get("observation"), Some(Value::Text("v0".into())));
+    assert_eq!(v1(&[]).unwrap().get("observation"), Some(Value::Text("v1".into())));
+}
+
+#[test]
+fn a_moment_only_gust_setting_draws_gusts() {
+    let d = Disturbances {
+        gust_moment_max: 0.02,
+        ..Disturbances::default()
+    };
+    let w = d.draw(1.0, &mut ChaCha12Rng::seed_from_u64(2));
+    let drawn: Vec<_> = w.gusts.iter().filter(|g| g.duration > 0.0).collect();
+    assert_eq!(drawn.len(), d.gusts);
+    assert!(drawn.iter().all(|g| g.force.norm() == 0.0 && g.moment.norm() > 0.0));
+}
+
+#[test]
+fn randomisation_alone_draws_each_episodes_vehicle() {
+    let cfg = build(&[("randomize_mass", f(0.15))]).unwrap();
+    assert!(cfg.randomization.is_active() && cfg.randomizes_model());
+    assert!(!build(&[]).unwrap().randomizes_model());
+    let mut core = EnvCore::new(cfg, 8, 1).unwrap();
+    let mut masses = Vec::new();
+    for i in 0..8 {
+        core.seed(i, 30 + i as u64);
+        core.reset(i, true);
+        masses.push(core.slots()[i].params.mass);
+    }
+    masses.dedup();
+    assert_eq!(masses.len(), 8, "{masses:?}");
+}
+
+#[test]
+fn a_delay_line_restores_every_head_position() {
+    use quadcone_gym::env::delay::{DelayLine, MAX_DELAY_CONTROL_STEPS};
+    let history = [[0.0; 8]; MAX_DELAY_CONTROL_STEPS + 1];
+    for head in 0..=MAX_DELAY_CONTROL_STEPS {
+        assert_eq!(DelayLine::from_parts(history, head).as_slice().1, head);
+    }
+    assert_eq!(
+        DelayLine::from_parts(history, MAX_DELAY_CONTROL_STEPS + 1).as_slice().1,
+        0
+    );
+}

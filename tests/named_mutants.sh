@@ -17,3 +17,13 @@ check src/env/config.rs 'cone_motor_tau == self' 'cone_motor_tau != self' keywor
 check src/env/disturbances.rs 'r \* a.cos()' 'r + a.cos()' keywords
 check src/env/disturbances.rs '(t - g.onset)' '(t + g.onset)' keywords
 check src/model.rs '(ra - rt)' '(ra + rt)' physics
+# Survivors of the round-robin sample `--file 'src/env/*.rs' --shard 3/30` (docs/robustness.md).
+check src/env/config.rs '"stuck_cones" => self.faults.stuck_cones = arms(name, v)?,' '' keywords
+check src/env/config.rs '"target" => list(\&self.target),' '' keywords
+check src/env/config.rs '"observation" => Value::Text(self.observation.name().to_string()),' '' keywords
+check src/env/config.rs 'Value::List(items) if items.len() == N =>' 'Value::List(items) if true =>' keywords
+check src/env/disturbances.rs '\&\& self.gusts > 0)' '\&\& self.gusts >= 0)' keywords
+check src/env/disturbances.rs 'random_range(0.0..=self.wind_max) \* weight' 'random_range(0.0..=self.wind_max) + weight' keywords
+check src/env/disturbances.rs 'self.gust_moment_max > 0.0 {' 'self.gust_moment_max == 0.0 {' keywords
+check src/env/randomize.rs '.any(|r| \*r > 0.0)' '.any(|r| *r > 0.0) \&\& false' keywords
+check src/env/delay.rs 'head % (MAX_DELAY_CONTROL_STEPS + 1)' 'head % (MAX_DELAY_CONTROL_STEPS * 1)' keywords
