@@ -468,3 +468,29 @@ fn a_delay_line_restores_every_head_position() {
         0
     );
 }
+
+#[test]
+fn a_sensor_bias_is_added_to_each_measured_quantity() {
+    use quadcone_gym::env::sensors::{Sensors, N_SENSED};
+    use quadcone_gym::model::{rest_state, CONE_ANGLE, POS, RATES, VEL};
+    // Bias only (a tiny noise in one group switches the model on, and is far below the bias checked).
+    let s = Sensors {
+        noise: [0.0, 0.0, 0.0, 0.0, 0.0, 1e-300],
+        bias: [0.0; 6],
+    };
+    let bias: [f64; N_SENSED] = std::array::from_fn(|k| 0.01 * (k as f64 + 1.0));
+    let y = rest_state();
+    let motor = [100.0; 8];
+    let out = s.sense(&y, &motor, &bias, &mut ChaCha12Rng::seed_from_u64(0));
+    for k in 0..3 {
+        assert_eq!(out.state[POS + k] - y[POS + k], bias[k]);
+        assert_eq!(out.state[VEL + k] - y[VEL + k], bias[3 + k]);
+        assert_eq!(out.state[RATES + k] - y[RATES + k], bias[9 + k]);
+    }
+    for k in 0..4 {
+        assert_eq!(out.state[CONE_ANGLE + k] - y[CONE_ANGLE + k], bias[12 + k]);
+    }
+    for k in 0..8 {
+        assert!((out.motor[k] - motor[k] - bias[16 + k]).abs() < 1e-12);
+    }
+}

@@ -353,3 +353,29 @@ def test_pickling_while_another_thread_steps_is_a_clear_error_or_a_copy() -> Non
         t.join()
     for e in errors:
         assert "stepped from two threads" in str(e) or "__getstate__" in str(e), e
+
+
+class _ItemOnly:
+    """An object with an ``item`` method but no ``dtype``: not a numpy scalar."""
+
+    def item(self) -> float:
+        return 0.5
+
+
+def test_only_numpy_scalars_and_arrays_are_unwrapped() -> None:
+    with pytest.raises(TypeError, match="^gust_max must be"):
+        QuadConeEnv(gust_max=_ItemOnly())
+    assert QuadConeEnv(gust_max=np.float32(0.25))._core.config()["gust_max"] == 0.25
+
+
+@pytest.mark.parametrize(("kwargs", "at_start"), [
+    ({"mode": "healthy"}, False),
+    ({"mode": "rotor_loss"}, True),
+    ({"mode": "fault_injection", "fault_at_start_probability": 0.0}, False),
+    ({"mode": "fault_injection", "fault_at_start_probability": 1.0}, True),
+])
+def test_the_scenario_says_whether_the_faults_are_there_from_the_start(kwargs: dict, at_start: bool) -> None:
+    for seed in range(3):
+        s = QuadConeEnv(**kwargs).reset(seed=seed)[1]["scenario"]
+        assert s["fault_at_start"] is at_start
+        assert (s["fault_time"] > 0) is (kwargs["mode"] == "fault_injection" and not at_start)

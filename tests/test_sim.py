@@ -162,3 +162,14 @@ def test_bad_step_and_state_arguments_name_the_argument() -> None:
     with pytest.raises(ValueError, match="cone_rates"):
         QuadConeBatchSim(3).step(np.zeros((2, 4)), np.zeros((3, 4)))
     np.testing.assert_array_equal(sim.state()["position"], 0.0)  # rejected calls changed nothing
+
+
+def test_the_simulated_time_is_set_to_a_finite_value_and_refuses_others() -> None:
+    sim = QuadConeBatchSim(2)
+    sim.set_state(time=1.5)
+    assert sim.time == 1.5
+    sim.step(np.zeros((2, 4)), np.zeros((2, 4)))
+    assert sim.time > 1.5
+    with pytest.raises(ValueError, match="time must be finite"):
+        sim._sim.time = float("nan")
+    assert sim.time > 1.5
