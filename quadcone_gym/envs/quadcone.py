@@ -290,7 +290,6 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.action_space = action_space()  # type: ignore[assignment]
         self._renderer: Any = None
         self._seeded = False
-        self._length_checked = False
 
     @property
     def params(self) -> dict[str, Any]:
@@ -303,7 +302,6 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     def _rebuilt(self, kwargs: dict[str, Any]) -> None:
         self.mode = self._core.mode
-        self._length_checked = False
 
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[NDArray[np.float32], dict[str, Any]]:
@@ -329,14 +327,14 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     def _check_episode_length(self) -> None:
         """Made by ``gym.make``, the env runs under its registration's time limit: the settings must fit that
         episode (a mid-flight fault window must end inside it), as the vector envs' cores check when built.
-        Checked at the first reset, since ``gym.make`` sets the spec after building the env; a time limit
-        given to ``gym.make`` as ``max_episode_steps`` is not visible to the env."""
-        if self._length_checked or self.spec is None:
+        Checked at each reset, since ``gym.make`` sets the spec after building the env (a check of the
+        settings, not of the episode); a time limit given to ``gym.make`` as ``max_episode_steps`` is not
+        visible to the env."""
+        if self.spec is None or self.spec.id not in gym.registry:
             return
-        steps = gym.spec(self.spec.id).max_episode_steps if self.spec.id in gym.registry else None
+        steps = gym.spec(self.spec.id).max_episode_steps
         if steps:
             self._core.check_episode_steps(int(steps))
-        self._length_checked = True
 
     def step(self, action: Any) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         self._check_reset("step")
