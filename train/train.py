@@ -430,7 +430,18 @@ class RolloutEvalCallback(EvalCallback):
             return
         self.next_evaluation = next_due(self.start, self.freq, steps)
         self.num_timesteps = steps
-        super()._on_step()
+        if self.log_path is None:
+            super()._on_step()
+            return
+        # EvalCallback writes its log in place (np.savez): a kill or a reader mid-write would meet a cut zip.
+        # It writes a staged file here, renamed over the log in one step.
+        log = Path(self.log_path + ".npz")
+        self.log_path = str(log.with_name(".evaluations.partial"))
+        try:
+            super()._on_step()
+            os.replace(self.log_path + ".npz", log)
+        finally:
+            self.log_path = str(log.with_suffix(""))
 
     def restore(self, log: Path, best: dict[str, Any] | None, steps: int) -> None:
         """A resumed run continues the evaluation log of the steps it keeps (those up to its save at ``steps``;
