@@ -73,8 +73,7 @@ from numpy.typing import NDArray
 
 import quadcone_gym  # noqa: F401  (registers QuadCone-v0)
 from quadcone_gym import _core, artifacts, observation_index, scenarios
-
-from cli import ArgumentParser, file_error, input_file, output_dir, output_file
+from quadcone_gym._cli import ArgumentParser, file_error, input_file, output_dir, output_file
 
 MODES = tuple(_core.MODES)
 CONTROLLERS = ("ppo", "open_loop", "zero")

@@ -51,8 +51,7 @@ from numpy.typing import NDArray
 
 import quadcone_gym
 from quadcone_gym import _core, artifacts
-
-from cli import (
+from quadcone_gym._cli import (
     ArgumentParser,
     env_kwargs_error,
     file_error,

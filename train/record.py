@@ -32,10 +32,7 @@ from numpy.typing import NDArray
 
 import quadcone_gym  # noqa: F401  (registers the envs)
 from quadcone_gym import artifacts, scenarios
-from quadcone_gym.render import annotate
-
-import evaluate  # train/evaluate.py: the protocol's policies
-from cli import (
+from quadcone_gym._cli import (
     ArgumentParser,
     env_kwargs_error,
     file_error,
@@ -45,6 +42,9 @@ from cli import (
     parse_env_kwargs,
     spec_kwargs,
 )
+from quadcone_gym.render import annotate
+
+import evaluate  # train/evaluate.py: the protocol's policies
 
 ROOT = Path(__file__).resolve().parents[1]
 FORMATS = (".mp4", ".gif")

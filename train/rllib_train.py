@@ -82,9 +82,9 @@ from gymnasium.vector import AutoresetMode, VectorEnv, VectorWrapper
 from numpy.typing import NDArray
 
 import quadcone_gym
+from quadcone_gym import _cli as cli
 from quadcone_gym import _core, artifacts
 
-import cli
 import evaluate  # train/evaluate.py: numpy, gymnasium and quadcone_gym only (no stable-baselines3)
 
 HERE = Path(__file__).resolve().parent

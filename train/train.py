@@ -36,7 +36,7 @@ update; ``training.json`` records ``timesteps`` as given, ``rollout_timesteps`` 
 A folder that holds a run is never written over: ``--out`` with a ``training.json``, a model or statistics (or
 a ``--run-dir`` with checkpoints or an evaluation log) is refused with one line naming the run and its status;
 ``--resume`` continues it, ``--overwrite`` deletes its files and starts anew. Every bad argument or file is one
-line with exit status 2 (``train/cli.py``).
+line with exit status 2 (``quadcone_gym._cli``).
 TensorBoard logs go under ``--tensorboard-log``. Training and periodic-evaluation seeds must avoid
 1000-1099, the reset seeds of the reported evaluation.
 
@@ -82,9 +82,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecMonitor, 
 
 import quadcone_gym
 from quadcone_gym import _core, artifacts
-from quadcone_gym.sb3 import QuadConeSB3VecEnv
-
-from cli import (
+from quadcone_gym._cli import (
     ArgumentParser,
     env_kwargs_error,
     file_error,
@@ -94,6 +92,7 @@ from cli import (
     spec_kwargs,
     yaml_error,
 )
+from quadcone_gym.sb3 import QuadConeSB3VecEnv
 
 HERE = Path(__file__).resolve().parent
 MODES = tuple(_core.MODES)

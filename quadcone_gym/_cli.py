@@ -1,13 +1,10 @@
-"""What the command-line scripts under ``train/`` share: a parser whose errors are one line, ``key=value``
-arguments read as YAML, an env id's registered keyword arguments, and the checks of the files a script reads
-and writes, made before any work starts.
+"""What the command-line tools share (the scripts under ``train/`` and ``bench/``): a parser whose errors are
+one line, ``key=value`` arguments read as YAML, an env id's registered keyword arguments, and the checks of the
+files a script reads and writes, made before any work starts.
 
 Every bad input (an argument, a file that is missing, unreadable, corrupt or cannot be written, env keywords
 the Rust core refuses) ends a script with exit status 2 and one line on stderr, ``<prog>: error: <message>``,
 that names the argument or file and what is allowed; never a traceback.
-
-The scripts run as ``python train/<script>.py``, which puts this folder first on ``sys.path``; a program that
-loads a script from its path puts the folder there itself (``tests/scripts.py``, ``bench/time_to_policy.py``).
 """
 
 from __future__ import annotations
