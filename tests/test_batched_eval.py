@@ -1,36 +1,31 @@
-"""train/evaluate.py flies the protocol's episodes in one vector env: bitwise the one-env-at-a-time loop."""
+"""quadcone_gym.evaluation (train/evaluate.py) flies the protocol's episodes in one vector env: bitwise the
+one-env-at-a-time loop."""
 
 from __future__ import annotations
 
 from dataclasses import asdict
 from pathlib import Path
-from types import ModuleType
 
 import numpy as np
 import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from scripts import load_script
+from quadcone_gym import evaluation
 
 ROOT = Path(__file__).resolve().parents[1]
 SEEDS = [1000, 1001, 1002, 1003, 1004]
-
-
-def load_evaluate() -> ModuleType:
-    return load_script("evaluate", "train_evaluate_batched")
 
 
 @pytest.mark.parametrize(("mode", "controller"), [("rotor_loss", "ppo"), ("rotor_loss", "open_loop"),
                                                   ("fault_injection", "ppo"), ("fault_injection", "open_loop"),
                                                   ("healthy", "zero")])
 def test_batched_evaluation_is_the_sequential_one_bitwise(mode: str, controller: str) -> None:
-    evaluate = load_evaluate()
-    policy = {"ppo": lambda: evaluate.PPOPolicy(ROOT / "models" / mode / "model.zip"),
-              "open_loop": lambda: evaluate.open_loop_policy, "zero": lambda: evaluate.zero_policy}[controller]()
+    policy = {"ppo": lambda: evaluation.PPOPolicy(ROOT / "models" / mode / "model.zip"),
+              "open_loop": lambda: evaluation.open_loop_policy, "zero": lambda: evaluation.zero_policy}[controller]()
     traced = (SEEDS[0], SEEDS[2])
-    batched, batched_traces = evaluate.evaluate(mode, policy, SEEDS, traced, batched=True)
-    sequential, sequential_traces = evaluate.evaluate(mode, policy, SEEDS, traced, batched=False)
+    batched, batched_traces = evaluation.evaluate_mode(mode, policy, SEEDS, traced, batched=True)
+    sequential, sequential_traces = evaluation.evaluate_mode(mode, policy, SEEDS, traced, batched=False)
     # Same seeds, same metrics (dataclass equality compares the floats exactly), same trajectories.
     assert [asdict(e) for e in batched] == [asdict(e) for e in sequential]
     assert set(batched_traces) == set(sequential_traces) == set(traced)
@@ -46,8 +41,7 @@ def test_batched_evaluation_is_the_sequential_one_bitwise(mode: str, controller:
 def test_ppo_actions_of_a_batch_are_those_of_its_rows() -> None:
     # The policy's matrix products are summed row by row: a batch gives bitwise the actions of its rows
     # one at a time (torch's BLAS kernels do not), and they are SB3's deterministic actions up to rounding.
-    evaluate = load_evaluate()
-    policy = evaluate.PPOPolicy(ROOT / "models" / "rotor_loss" / "model.zip")
+    policy = evaluation.PPOPolicy(ROOT / "models" / "rotor_loss" / "model.zip")
     obs = np.random.default_rng(0).normal(0.0, 0.5, size=(64, 35)).astype(np.float32)
     batch = policy.actions(obs)
     assert batch.shape == (64, 8) and batch.dtype == np.float32

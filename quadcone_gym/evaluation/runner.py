@@ -1,0 +1,267 @@
+"""Flying the protocol's episodes (EVALUATION.md): the per-episode records, the batched runner, the one-env
+reference loop, and the public `evaluate`.
+
+Every episode of a seed s is that of ``gym.make(env_id, **env_kwargs)`` reset with seed s. The batched runner
+flies all of them at once, sub-env i of one native vector env (autoreset disabled) reset with its own seed,
+the policy called once per step on the stacked observations; with a policy whose rows do not depend on each
+other (`PPOPolicy` with ``rowwise=True``, the open-loop inputs) every record is bitwise that of the one-env loop
+(`run_episode`).
+
+Per episode: ``ret`` (sum of the env's reward), ``survived`` (reached the time limit without termination),
+``success`` (`protocol.is_success`), ``pos_rms`` (RMS of the distances to the target at the reset and after
+every step, m), ``max_tilt`` (largest angle between body Z and world Z, deg, from ``obs[14]``), ``steps``,
+``max_distance``, ``fault_time`` and ``action_rate``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+import quadcone_gym  # noqa: F401  (registers the envs)
+from quadcone_gym import _core, observation_index
+from quadcone_gym._cli import spec_kwargs
+
+from . import protocol
+from .policies import Policy, as_policy, load_policy
+
+__all__ = ["COS_TILT_INDEX", "Episode", "Evaluation", "Trace", "evaluate", "evaluate_batched", "evaluate_mode",
+           "run_episode", "summarize", "tilt_deg"]
+
+#: The (3, 3) entry of the row-major body-to-world rotation matrix in the observation: cos of the tilt.
+COS_TILT_INDEX = observation_index("rotation") + 8
+
+
+class StepPolicy(Protocol):
+    """What the one-env loop calls: one observation and the env in, one action out."""
+
+    def __call__(self, obs: NDArray[np.float32], env: gym.Env[Any, Any]) -> Any: ...
+
+
+@dataclass
+class Episode:
+    """One evaluation episode's record (EVALUATION.md)."""
+
+    seed: int
+    ret: float
+    survived: bool
+    success: bool
+    pos_rms: float
+    max_tilt: float
+    steps: int
+    max_distance: float
+    fault_time: float | None = None
+    #: Mean over the episode's steps after the first of mean_k |a_k(t) - a_k(t-1)|, the action (in
+    #: [-1, 1]) moving from one control step to the next.
+    action_rate: float | None = None
+
+
+@dataclass
+class Trace:
+    """The time series of one episode for plotting."""
+
+    time: list[float] = field(default_factory=list)
+    distance: list[float] = field(default_factory=list)
+    tilt: list[float] = field(default_factory=list)
+    rates: list[list[float]] = field(default_factory=list)
+
+
+def tilt_deg(obs: NDArray[np.float32]) -> float:
+    """Angle between body Z and world Z (deg) from the observation's rotation matrix."""
+    return math.degrees(math.acos(max(-1.0, min(1.0, float(obs[COS_TILT_INDEX])))))
+
+
+def episode_record(seed: int, ret: float, survived: bool, distances: NDArray[np.float64], max_tilt: float,
+                   steps: int, fault_time: float, action_change: float) -> Episode:
+    """The record of one flown episode from its distances (at the reset and after every step), largest tilt,
+    summed action change and the env's ``fault_time`` (negative or nan: no fault)."""
+    return Episode(
+        seed=seed, ret=ret, survived=survived, success=protocol.is_success(survived, float(distances.max())),
+        pos_rms=float(np.sqrt(np.mean(distances**2))), max_tilt=max_tilt, steps=steps,
+        max_distance=float(distances.max()),
+        fault_time=fault_time if math.isfinite(fault_time) and fault_time >= 0 else None,
+        action_rate=float(action_change / (steps - 1)) if steps > 1 else None,
+    )
+
+
+def run_episode(env: gym.Env[Any, Any], policy: StepPolicy, seed: int, trace: Trace | None = None) -> Episode:
+    """Flies one episode from ``env.reset(seed=seed)`` and records it (``policy(obs, env)`` at every step)."""
+    obs, info = env.reset(seed=seed)
+    distances = [float(info["distance"])]
+    tilts = [tilt_deg(obs)]
+    if trace is not None:
+        trace.time.append(float(info["time"]))
+        trace.distance.append(distances[-1])
+        trace.tilt.append(tilts[-1])
+        trace.rates.append([float(v) for v in info["applied_rates"]])
+    ret = 0.0
+    steps = 0
+    terminated = truncated = False
+    prev: NDArray[np.float32] | None = None
+    action_change = 0.0
+    while not (terminated or truncated):
+        action = np.asarray(policy(obs, env), dtype=np.float32)
+        if prev is not None:
+            action_change += float(np.abs(np.clip(action, -1, 1) - np.clip(prev, -1, 1)).mean())
+        prev = action
+        obs, reward, terminated, truncated, info = env.step(action)
+        ret += float(reward)
+        steps += 1
+        distances.append(float(info["distance"]))
+        tilts.append(tilt_deg(obs))
+        if trace is not None:
+            trace.time.append(float(info["time"]))
+            trace.distance.append(distances[-1])
+            trace.tilt.append(tilts[-1])
+            trace.rates.append([float(v) for v in info["applied_rates"]])
+    survived = bool(truncated and not terminated)
+    return episode_record(seed, ret, survived, np.asarray(distances), float(max(tilts)), steps,
+                          float(info["fault_time"]), action_change)
+
+
+def evaluate_mode(mode: str, policy: Any, seeds: list[int], trace_seeds: tuple[int, ...] = (),
+                  batched: bool = True) -> tuple[list[Episode], dict[int, Trace]]:
+    """Runs ``policy`` on the given reset seeds of ``QuadCone-v0`` in ``mode``: all episodes at once in one
+    vector env (`evaluate_batched`), or with ``batched=False`` in one env, one after another (the
+    reference loop; same episodes bitwise)."""
+    if batched:
+        return evaluate_batched(mode, policy, seeds, trace_seeds)
+    env = gym.make(protocol.ENV_ID, mode=mode)
+    episodes: list[Episode] = []
+    traces: dict[int, Trace] = {}
+    for seed in seeds:
+        trace = Trace() if seed in trace_seeds else None
+        episodes.append(run_episode(env, policy, seed, trace))
+        if trace is not None:
+            traces[seed] = trace
+    env.close()
+    return episodes, traces
+
+
+def evaluate_batched(mode: str | None, policy: Policy, seeds: list[int], trace_seeds: tuple[int, ...] = (),
+                     env_id: str = protocol.ENV_ID, env_kwargs: dict[str, Any] | None = None,
+                     ) -> tuple[list[Episode], dict[int, Trace]]:
+    """`run_episode` for every seed at once: sub-env i of one native vector env (autoreset disabled) is
+    reset with ``seeds[i]`` and flies exactly one episode; ``policy.batch`` is called once per step on
+    all observations. A sub-env keeps stepping after its episode has ended (its records stop there).
+    The env is ``env_id`` in ``mode`` (None: its default) with ``env_kwargs``."""
+    k = len(seeds)
+    kwargs = dict(env_kwargs or {})
+    if mode is not None:
+        kwargs["mode"] = mode
+    envs = gym.make_vec(env_id, num_envs=k, vectorization_mode="vector_entry_point", autoreset_mode="Disabled",
+                        **kwargs)
+    obs, info = envs.reset(seed=list(seeds))  # type: ignore[arg-type]  # one seed per sub-env
+    limit = _core.EPISODE_STEPS
+    distances = np.zeros((k, limit + 1))
+    cos_tilt = np.ones((k, limit + 1), dtype=np.float32)
+    distances[:, 0] = info["distance"]
+    cos_tilt[:, 0] = obs[:, COS_TILT_INDEX]
+    rets = np.zeros(k)
+    steps = np.zeros(k, dtype=np.int64)
+    done = np.zeros(k, dtype=bool)
+    survived = np.zeros(k, dtype=bool)
+    fault_times = np.full(k, np.nan)
+    traced = {i: Trace() for i, s in enumerate(seeds) if s in trace_seeds}
+
+    def record_traces(info: dict[str, Any], obs: NDArray[np.float32], live: NDArray[np.bool_]) -> None:
+        for i, tr in traced.items():
+            if live[i]:
+                tr.time.append(float(info["time"][i]))
+                tr.distance.append(float(info["distance"][i]))
+                tr.tilt.append(tilt_deg(obs[i]))
+                tr.rates.append([float(v) for v in info["applied_rates"][i]])
+
+    record_traces(info, obs, ~done)
+    prev: NDArray[np.float32] | None = None
+    action_change = np.zeros(k)
+    while not done.all():
+        action = np.asarray(policy.batch(obs, envs), dtype=np.float32)
+        live = ~done
+        if prev is not None:
+            action_change[live] += np.abs(np.clip(action[live], -1, 1) - np.clip(prev[live], -1, 1)).mean(axis=1)
+        prev = action
+        obs, reward, terminated, truncated, info = envs.step(action)
+        rets[live] += reward[live]
+        steps[live] += 1
+        rows = np.flatnonzero(live)
+        distances[rows, steps[rows]] = info["distance"][rows]
+        cos_tilt[rows, steps[rows]] = obs[rows, COS_TILT_INDEX]
+        record_traces(info, obs, live)
+        ended = live & (terminated | truncated)
+        survived[ended] = truncated[ended] & ~terminated[ended]
+        fault_times[ended] = info["fault_time"][ended]
+        done |= ended
+    envs.close()
+    episodes = []
+    for i, seed in enumerate(seeds):
+        # tilt_deg decreases with cos tilt: the largest tilt is that of the smallest cos tilt.
+        max_tilt = tilt_deg(np.array([0.0] * COS_TILT_INDEX + [cos_tilt[i, : steps[i] + 1].min()],
+                                     dtype=np.float32))
+        episodes.append(episode_record(seed, float(rets[i]), bool(survived[i]), distances[i, : steps[i] + 1],
+                                       max_tilt, int(steps[i]), float(fault_times[i]), float(action_change[i])))
+    return episodes, {seeds[i]: tr for i, tr in traced.items()}
+
+
+def summarize(episodes: list[Episode]) -> dict[str, float]:
+    """The aggregates of a row: mean and std of the return, success and survival rates, mean pos_rms,
+    max_tilt and (when any episode has one) action_rate."""
+    rets = np.array([e.ret for e in episodes])
+    return {
+        "return_mean": float(rets.mean()),
+        "return_std": float(rets.std()),
+        "success_rate": float(np.mean([e.success for e in episodes])),
+        "survived_rate": float(np.mean([e.survived for e in episodes])),
+        "pos_rms_mean": float(np.mean([e.pos_rms for e in episodes])),
+        "max_tilt_mean": float(np.mean([e.max_tilt for e in episodes])),
+        **({"action_rate_mean": float(np.mean(rates))}
+           if (rates := [e.action_rate for e in episodes if e.action_rate is not None]) else {}),
+    }
+
+
+@dataclass
+class Evaluation:
+    """What `evaluate` returns: the env, the seeds, one `Episode` per seed (in order), the aggregates
+    (`summarize`) and the traces of ``trace_seeds``."""
+
+    env_id: str
+    env_kwargs: dict[str, Any]
+    seeds: list[int]
+    episodes: list[Episode]
+    summary: dict[str, float]
+    traces: dict[int, Trace] = field(default_factory=dict)
+
+    def records(self) -> list[dict[str, Any]]:
+        """The episodes as dicts (as ``results.json`` writes them)."""
+        return [asdict(e) for e in self.episodes]
+
+
+def evaluate(policy: Any, env_id: str = protocol.ENV_ID, seeds: Iterable[int] = protocol.PROTOCOL_SEEDS, *,
+             trace_seeds: tuple[int, ...] = (), **env_kwargs: Any) -> Evaluation:
+    """Flies ``policy`` by the protocol: one episode of ``gym.make(env_id, **env_kwargs)`` per reset seed
+    (default: the protocol's, 1000-1099), all at once (`evaluate_batched`), and returns the records and the
+    aggregates.
+
+    ``policy`` is a `Policy` (``batch(obs (K, n), envs) -> actions (K, 8)``), any callable obs (K, n) ->
+    actions (K, 8) (`CallablePolicy`; wrap a one-observation function in ``CallablePolicy(fn, batched=False)``),
+    ``"open_loop"`` or ``"zero"``, or a policy file (a path: `load_policy`, its spaces checked against this
+    env). Example::
+
+        from quadcone_gym.evaluation import evaluate
+        result = evaluate("models/rotor_loss/model.zip", mode="rotor_loss", seeds=range(1000, 1010))
+        print(result.summary["success_rate"], result.episodes[0].pos_rms)
+    """
+    if isinstance(policy, Path) or isinstance(policy, str) and policy not in ("open_loop", "zero"):
+        policy = load_policy(policy, env_kwargs=spec_kwargs(env_id, env_kwargs))
+    seed_list = [int(s) for s in seeds]
+    episodes, traces = evaluate_batched(None, as_policy(policy), seed_list, trace_seeds, env_id=env_id,
+                                        env_kwargs=env_kwargs)
+    return Evaluation(env_id=env_id, env_kwargs=dict(env_kwargs), seeds=seed_list, episodes=episodes,
+                      summary=summarize(episodes), traces=traces)

@@ -1,0 +1,339 @@
+"""The robustness suite (EVALUATION.md, "Robustness rows"): ``QuadCone-v1``, every fault pattern of
+`quadcone_gym.scenarios.PATTERNS` under every condition of `scenarios.CONDITIONS`, and sweeps of one realism
+part each to the first value where success falls below 50 %; its rows, reports and plot (``train/evaluate.py
+--suite``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+import time
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from quadcone_gym import artifacts, scenarios
+from quadcone_gym._cli import file_error
+
+from .policies import Policy, PPOPolicy, open_loop_policy
+from .protocol import FIRST_SEED, N_EPISODES, SUCCESS_DISTANCE, overlaps_protocol, seed_span
+from .report import display_path, refill, save_png, training_record
+from .runner import Episode, evaluate_batched, summarize
+
+SUITE_ENV_ID = "QuadCone-v1"
+SUITE_CONTROLLERS = ("robust", "v0_rotor_loss", "open_loop")
+SUITE_MODELS = {"robust": Path("models/robust/model.zip"), "v0_rotor_loss": Path("models/rotor_loss/model.zip")}
+#: Keyword arguments a controller needs beside the row's: the v0 policy reads v0's observation layout.
+CONTROLLER_KWARGS: dict[str, dict[str, Any]] = {"v0_rotor_loss": {"observation": "v0"}}
+#: Sweeps of one realism part over v1's defaults (every other part as in v1), to find where a policy
+#: breaks: the values of each part (`sweep_kwargs` turns one into keyword arguments, `SWEEP_UNITS` names
+#: their unit).
+SWEEP_VALUES: dict[str, tuple[float, ...]] = {
+    "lag": (0.05, 0.075, 0.1, 0.15, 0.2, 0.3),
+    "noise": (1.0, 1.5, 2.0, 3.0, 5.0, 8.0),
+    "model": (0.15, 0.225, 0.3, 0.4, 0.5),
+}
+SWEEP_UNITS = {"lag": "motor time constant [s]", "noise": "sensor noise and bias [x v1]",
+               "model": "randomisation half-width r of mass, inertia, k_f, k_m"}
+BREAK_SUCCESS = 0.5
+
+
+def suite_target(pattern: str, condition: str) -> float:
+    """The success target of one row: 99 % without faults and 95 % with at v1's defaults, 90 % at the
+    training bounds, 80 % beyond them."""
+    if condition == "defaults":
+        return 0.99 if pattern == "none" else 0.95
+    return 0.80 if scenarios.beyond_training(condition) else 0.90
+
+
+def sweep_kwargs(part: str, value: float) -> dict[str, Any]:
+    """v1's defaults with one part set to a sweep value (see `SWEEP_VALUES`)."""
+    if part == "lag":
+        return {"motor_tau_range": [value, value]}
+    if part == "noise":
+        return scenarios.part_at("noise", value)
+    if part == "model":
+        return {f"randomize_{name}": value for name in ("mass", "inertia", "k_f", "k_m")}
+    raise ValueError(f"part must be one of {', '.join(SWEEP_VALUES)}, got {part!r}")
+
+
+def suite_policy(controller: str, models: dict[str, Path], normalization: bool = True) -> Policy:
+    if controller == "open_loop":
+        return open_loop_policy
+    kwargs = {"preset": "v1", **CONTROLLER_KWARGS.get(controller, {})}
+    return PPOPolicy(models[controller], normalization=normalization, env_kwargs=kwargs, rowwise=False)
+
+
+def suite_command(controller: str, models: dict[str, Path], episodes: int, *, pattern: str | None = None,
+                  condition: str | None = None, sweep: str | None = None) -> str:
+    """The command that reproduces one row (or one sweep) of the suite alone."""
+    cmd = ["python", "train/evaluate.py", "--suite", "--controllers", controller]
+    if pattern is not None:
+        cmd += ["--patterns", pattern, "--conditions", str(condition), "--sweeps", "none"]
+    else:
+        cmd += ["--conditions", "none", "--sweeps", str(sweep)]
+    if controller in models and models[controller] != SUITE_MODELS.get(controller):
+        cmd += ["--model", f"{controller}={models[controller]}"]
+    if episodes != N_EPISODES:
+        cmd += ["--episodes", str(episodes)]
+    cmd += ["--out", "runs/eval"]
+    return " ".join(shlex.quote(c) for c in cmd)
+
+
+def episode_columns(episodes: list[Episode]) -> dict[str, list[Any]]:
+    """A row's episode records as one list per field, floats to 6 significant digits (the suite's
+    results.json keeps them for the robust policy's rows only, to stay small)."""
+    def short(v: Any) -> Any:
+        return float(f"{v:.6g}") if isinstance(v, float) else v
+
+    records = [asdict(e) for e in episodes]
+    return {k: [short(r[k]) for r in records] for k in records[0]} if records else {}
+
+
+def run_suite(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    models = dict(SUITE_MODELS)
+    for item in args.model:
+        name, sep, path = item.partition("=")
+        if not sep or name not in SUITE_MODELS:
+            parser.error(f"--model expects NAME=PATH with NAME in {', '.join(SUITE_MODELS)}, got {item!r}")
+        models[name] = Path(path)
+    controllers = [c for c in args.controllers if c in SUITE_CONTROLLERS]
+    if controllers != list(args.controllers):
+        parser.error(f"--suite: --controllers must be among {', '.join(SUITE_CONTROLLERS)}, got "
+                     f"{' '.join(args.controllers)}")
+    conditions = [] if args.conditions == ["none"] else list(args.conditions)
+    patterns = list(args.patterns) if conditions else []
+    for what, given, allowed in (("--patterns", patterns, scenarios.PATTERNS),
+                                 ("--conditions", conditions, scenarios.CONDITIONS),
+                                 ("--sweeps", [s for s in args.sweeps if s != "none"], tuple(SWEEP_VALUES))):
+        bad = [g for g in given if g not in allowed]
+        if bad:
+            parser.error(f"{what}: {', '.join(bad)} not among {', '.join(allowed)}")
+    sweeps = [s for s in args.sweeps if s != "none"]
+    policies: dict[str, Policy] = {}
+    for c in controllers:
+        if c in models and not models[c].is_file():
+            file_error(parser, f"--model: no trained policy for {c} at {models[c]}")
+        try:
+            policies[c] = suite_policy(c, models, not args.no_normalization)
+            if c in models:
+                training_record(models[c])
+        except artifacts.MissingStatisticsError as exc:
+            file_error(parser, f"--model: {exc}; pass --no-normalization to evaluate it on raw observations")
+        except artifacts.ArtifactError as exc:
+            file_error(parser, f"--model: {exc}")
+    if args.first_seed != FIRST_SEED and overlaps_protocol(args.first_seed, args.episodes):
+        parser.error(f"--first-seed: development seeds {args.first_seed}.. must not overlap the protocol's "
+                     f"{seed_span()}")
+    seeds = list(range(args.first_seed, args.first_seed + args.episodes))
+    command = " ".join(shlex.quote(a) for a in ["python", *sys.argv])
+    rows: list[dict[str, Any]] = []
+    for c in controllers:
+        for pattern in patterns:
+            for cond in conditions:
+                start = time.time()
+                kwargs = {**scenarios.pattern(pattern), **scenarios.condition(cond), **CONTROLLER_KWARGS.get(c, {})}
+                episodes, _ = evaluate_batched(None, policies[c], seeds, env_id=SUITE_ENV_ID, env_kwargs=kwargs)
+                row = {"controller": c, "pattern": pattern, "condition": cond,
+                       "beyond_training": scenarios.beyond_training(cond), "target": suite_target(pattern, cond),
+                       **summarize(episodes), "env_kwargs": kwargs,
+                       "command": suite_command(c, models, args.episodes, pattern=pattern, condition=cond),
+                       "wall_time_s": round(time.time() - start, 1),
+                       **({"episodes": episode_columns(episodes)} if c == "robust" else {})}
+                rows.append(row)
+                print(f"{c:14s} {pattern:15s} {cond:11s} success {100 * row['success_rate']:5.1f} %  "
+                      f"return {row['return_mean']:7.1f}  pos_rms {row['pos_rms_mean']:.3f} m "
+                      f"({row['wall_time_s']:.0f} s)", flush=True)
+    sweep_rows: list[dict[str, Any]] = []
+    for c in controllers:
+        for part in sweeps:
+            points: list[dict[str, Any]] = []
+            for value in SWEEP_VALUES[part]:
+                kwargs = {**sweep_kwargs(part, value), **CONTROLLER_KWARGS.get(c, {})}
+                episodes, _ = evaluate_batched(None, policies[c], seeds, env_id=SUITE_ENV_ID, env_kwargs=kwargs)
+                points.append({"value": value, **summarize(episodes), "env_kwargs": kwargs})
+                print(f"{c:14s} sweep {part:6s} {value:<6g} success {100 * points[-1]['success_rate']:5.1f} %",
+                      flush=True)
+            breaks = next((p["value"] for p in points if p["success_rate"] < BREAK_SUCCESS), None)
+            sweep_rows.append({"controller": c, "part": part, "unit": SWEEP_UNITS[part], "points": points,
+                               "breaks_at": breaks,
+                               "command": suite_command(c, models, args.episodes, sweep=part)})
+    result = {
+        "protocol": "EVALUATION.md (robustness rows)", "env_id": SUITE_ENV_ID, "seeds": [seeds[0], seeds[-1]],
+        "episodes": args.episodes, "success_distance_m": SUCCESS_DISTANCE, "command": command,
+        "models": {c: display_path(models[c]) for c in controllers if c in models},
+        "training": {c: training_record(models[c]) for c in controllers if c in models},
+        "conditions": {c: scenarios.condition(c) for c in conditions},
+        "patterns": {p: scenarios.pattern(p) for p in patterns},
+        "rows": rows, "sweeps": sweep_rows,
+    }
+    artifacts.atomic_write_json(args.out / "results.json", result, indent=None)
+    text = suite_markdown(result)
+    artifacts.atomic_write_text(args.out / "results.md", text)
+    summary = suite_summary(result, args.out)
+    artifacts.atomic_write_text(args.out / "summary.md", summary)
+    targets = suite_targets(result)
+    artifacts.atomic_write_text(args.out / "targets.md", targets)
+    if sweep_rows:
+        plot_sweeps(sweep_rows, args.out / "sweeps.png")
+    if args.readme:
+        for doc in (Path("README.md"), Path("docs/robust_policy.md")):
+            refill(doc, display_path(args.out / "summary.md"), summary)
+        refill(Path("docs/robust_policy.md"), display_path(args.out / "targets.md"), targets)
+    print()
+    print(text)
+    return 0
+
+
+def suite_summary(result: dict[str, Any], out_dir: Path) -> str:
+    """The README's block: the robust policy's success matrix, every controller's success over all
+    patterns per condition, and where each breaks."""
+    rows, sweeps = result["rows"], result["sweeps"]
+    lines = [f"`{result['command']}`: {result['env_id']}, reset seeds {result['seeds'][0]}-{result['seeds'][1]} per "
+             f"row; full report with every row's command: `{display_path(out_dir / 'results.md')}`.\n"]
+    if any(r["controller"] == "robust" for r in rows):
+        lines.append("\nSuccess [%] of the robust policy (`" + result["models"].get("robust", "?") + "`); bold: below "
+                     "target; †: beyond the training ranges.\n\n" + suite_matrix(rows, "robust"))
+    controllers = list(dict.fromkeys(r["controller"] for r in rows))
+    conditions = list(dict.fromkeys(r["condition"] for r in rows))
+    if len(controllers) > 1:
+        head = " | ".join(c + (" †" if scenarios.beyond_training(c) else "") for c in conditions)
+        lines.append("\nMean success [%] over the fault patterns, per controller, and the mean |Δa| per step at "
+                     "v1's defaults:\n\n"
+                     f"| controller | {head} | mean abs(Δa) |\n|---|" + "---|" * (len(conditions) + 1) + "\n")
+        for c in controllers:
+            mine = [r for r in rows if r["controller"] == c]
+            cells = [pct(float(np.mean([r["success_rate"] for r in mine if r["condition"] == k]))) for k in conditions]
+            rate = [r["action_rate_mean"] for r in mine if r["condition"] == "defaults" and "action_rate_mean" in r]
+            rate_text = f"{np.mean(rate):.3f}" if rate else "-"
+            lines.append(f"| {c} | " + " | ".join(cells) + f" | {rate_text} |\n")
+    if sweeps:
+        parts = list(dict.fromkeys(s["part"] for s in sweeps))
+        lines.append("\nWhere each breaks (first swept value with success below 50 %; v1's fault patterns, every other "
+                     "part as in v1):\n\n| controller | " + " | ".join(f"{p} ({SWEEP_UNITS[p]})" for p in parts)
+                     + " |\n|---|" + "---|" * len(parts) + "\n")
+        for c in dict.fromkeys(s["controller"] for s in sweeps):
+            cells = []
+            for part in parts:
+                sw = next((s for s in sweeps if s["controller"] == c and s["part"] == part), None)
+                if sw is None:
+                    cells.append("")
+                elif sw["breaks_at"] is None:
+                    cells.append(f"> {sw['points'][-1]['value']:g}")
+                else:
+                    cells.append(f"{sw['breaks_at']:g}")
+            lines.append(f"| {c} | " + " | ".join(cells) + " |\n")
+    return "".join(lines)
+
+
+def suite_targets(result: dict[str, Any]) -> str:
+    """The robust policy's rows against the targets: per group of rows its worst row and whether every
+    row of the group meets its target (targets hold on the full protocol only)."""
+    rows = [r for r in result["rows"] if r["controller"] == "robust"]
+    # (group, target, condition, whether the no-fault row belongs to it)
+    groups: list[tuple[str, str, str, bool | None]] = [
+        ("v1 defaults, no fault", "≥ 99 %", "defaults", True),
+        ("v1 defaults, every fault pattern", "≥ 95 % each", "defaults", False),
+        *((f"{part} alone at its training bound", "≥ 90 % each", part, None) for part in scenarios.PARTS),
+        ("everything together at the bounds", "≥ 90 % each", "all", None),
+        *((f"{c} †", "≥ 80 % each", c, None) for c in scenarios.CONDITIONS if scenarios.beyond_training(c)),
+    ]
+    lines = ["| rows (robust policy) | target | worst row | rows below target | met |", "|---|---|---|---|---|"]
+    for name, target, cond, no_fault in groups:
+        mine = [r for r in rows
+                if r["condition"] == cond and (no_fault is None or (r["pattern"] == "none") == no_fault)]
+        if not mine:
+            continue
+        worst = min(mine, key=lambda r: r["success_rate"])
+        below = [r for r in mine if r["success_rate"] < r["target"]]
+        met = not below and result["episodes"] == N_EPISODES
+        below_text = ", ".join(f"{r['pattern']} ({pct(r['success_rate'])} %)" for r in below) or "none"
+        lines.append(f"| {name} | {target} | {worst['pattern']}: {pct(worst['success_rate'])} % | {below_text} "
+                     f"| {'yes' if met else '**no**'} |")
+    return "\n".join(lines) + "\n"
+
+
+def pct(x: float) -> str:
+    return f"{100 * x:.0f}"
+
+
+def suite_matrix(rows: list[dict[str, Any]], controller: str) -> str:
+    """Success [%] of one controller, fault patterns down, conditions across; a row below its target in
+    bold, conditions beyond the training ranges marked †."""
+    mine = [r for r in rows if r["controller"] == controller]
+    patterns = list(dict.fromkeys(r["pattern"] for r in mine))
+    conditions = list(dict.fromkeys(r["condition"] for r in mine))
+    head = [c + (" †" if scenarios.beyond_training(c) else "") for c in conditions]
+    lines = ["| pattern | " + " | ".join(head) + " |", "|---|" + "---|" * len(conditions)]
+    for p in patterns:
+        cells = []
+        for c in conditions:
+            r = next((r for r in mine if r["pattern"] == p and r["condition"] == c), None)
+            if r is None:
+                cells.append("")
+                continue
+            cell = pct(r["success_rate"])
+            cells.append(f"**{cell}**" if r["success_rate"] < r["target"] else cell)
+        lines.append(f"| {p} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def suite_markdown(result: dict[str, Any]) -> str:
+    rows, sweeps = result["rows"], result["sweeps"]
+    out = [f"Generated by `{result['command']}`: {result['env_id']}, {result['episodes']} episodes per row, reset "
+           f"seeds {result['seeds'][0]}-{result['seeds'][1]}, success as in EVALUATION.md.\n"]
+    for c in dict.fromkeys(r["controller"] for r in rows):
+        model = result["models"].get(c)
+        out.append(f"\n### Success [%]: {c}" + (f" (`{model}`)" if model else "") + "\n\n"
+                   "Bold: below the row's target (99 % without faults and 95 % with at v1's defaults, 90 % at "
+                   "the training bounds, 80 % beyond them, marked †).\n\n" + suite_matrix(rows, c))
+    if sweeps:
+        out.append(f"\n### Where it breaks (first swept value with success below {pct(BREAK_SUCCESS)} %; "
+                   "v1's fault patterns and every other part as in v1)\n\n"
+                   "| controller | part | values (success %) | breaks at | command |\n|---|---|---|---|---|\n")
+        for s in sweeps:
+            pts = ", ".join(f"{p['value']:g} ({pct(p['success_rate'])})" for p in s["points"])
+            br = f"{s['breaks_at']:g}" if s["breaks_at"] is not None else f"> {s['points'][-1]['value']:g}"
+            out.append(f"| {s['controller']} | {s['part']}: {s['unit']} | {pts} | {br} | `{s['command']}` |\n")
+    if result["conditions"]:
+        out.append("\n### Conditions (keyword arguments over the v1 preset)\n\n| condition | keyword arguments |\n"
+                   "|---|---|\n")
+        for name, kw in result["conditions"].items():
+            out.append(f"| {name}{' †' if scenarios.beyond_training(name) else ''} | "
+                       f"`{scenarios.describe(kw) or '(v1 as it is)'}` |\n")
+    if rows:
+        out.append("\n### Rows\n\n| controller | pattern | condition | success | target | return (mean ± std) "
+                   "| pos_rms [m] | max_tilt [deg] | command |\n|---|---|---|---|---|---|---|---|---|\n")
+        for r in rows:
+            out.append(f"| {r['controller']} | {r['pattern']} | {r['condition']} | {pct(r['success_rate'])} % "
+                       f"| {pct(r['target'])} % | {r['return_mean']:.1f} ± {r['return_std']:.1f} "
+                       f"| {r['pos_rms_mean']:.3f} | {r['max_tilt_mean']:.1f} | `{r['command']}` |\n")
+    return "".join(out)
+
+
+def plot_sweeps(sweeps: list[dict[str, Any]], path: Path) -> None:
+    """Success against each swept part, one panel per part, one line per controller."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    parts = list(dict.fromkeys(s["part"] for s in sweeps))
+    fig, axes = plt.subplots(1, len(parts), figsize=(4.5 * len(parts), 3.6), squeeze=False)
+    for ax, part in zip(axes[0], parts, strict=True):
+        for s in (s for s in sweeps if s["part"] == part):
+            ax.plot([p["value"] for p in s["points"]], [100 * p["success_rate"] for p in s["points"]], "o-",
+                    label=s["controller"])
+        ax.axhline(100 * BREAK_SUCCESS, color="k", lw=0.6, ls=":")
+        ax.set_xlabel(next(s["unit"] for s in sweeps if s["part"] == part))
+        ax.set_ylabel("success [%]")
+        ax.set_ylim(-3, 103)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    save_png(fig, path)
+
+
