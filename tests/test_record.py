@@ -1,11 +1,11 @@
-"""Episode videos (train/record.py): frames of the env's rendering with the overlay, written as GIF and MP4."""
+"""Episode videos (train/record.py, quadcone_gym.evaluation.video): frames of the env's rendering with the
+overlay, written as GIF and MP4."""
 
 from __future__ import annotations
 
 import subprocess
 import sys
 from pathlib import Path
-from types import ModuleType
 
 import gymnasium as gym
 import numpy as np
@@ -13,19 +13,13 @@ import pytest
 
 pytest.importorskip("pygame")
 pytest.importorskip("moviepy")
-from scripts import load_script
+from quadcone_gym.evaluation import open_loop_policy
+from quadcone_gym.evaluation import video as record
 
 iio = pytest.importorskip("imageio.v3")
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "train" / "record.py"
-
-
-def load_record() -> ModuleType:
-    return load_script("record", "train_record")
-
-
-record = load_record()
 
 
 def test_overlay_names_time_distance_and_failed_rotors() -> None:
@@ -55,7 +49,7 @@ def test_mid_flight_fault_shows_in_the_frames() -> None:
     first frame after the fault."""
     env = gym.make("QuadCone-v0", mode="fault_injection", render_mode="rgb_array", render_size=(160, 160),
                    fault_window=(0.25, 0.25))
-    frames, summary = record.record(env, record.evaluate.open_loop_policy, 1000, fps=10, title="x", seconds=0.5)
+    frames, summary = record.record(env, open_loop_policy, 1000, fps=10, title="x", seconds=0.5)
     env.close()
     assert summary["steps"] == 50 and summary["ended"] == "stopped" and not summary["success"]
     assert len(frames) == len(summary["captions"]) == 1 + 5
