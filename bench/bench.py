@@ -30,8 +30,7 @@ import numpy as np
 
 import quadcone_gym  # noqa: F401  (registers QuadCone-v0)
 from quadcone_gym import QuadConeVectorEnv
-
-from quote import refill
+from quadcone_gym.evaluation.report import refill
 
 HERE = Path(__file__).resolve().parent
 

@@ -12,7 +12,7 @@ import argparse
 import json
 from pathlib import Path
 
-from quote import refill
+from quadcone_gym.evaluation.report import refill
 
 ROOT = Path(__file__).resolve().parent.parent
 ROWS = [

@@ -1,0 +1,98 @@
+"""The library API: `quadcone_gym.evaluation.evaluate` flies a policy by the protocol and gives the figures of
+``train/evaluate.py``; any callable and an ONNX export go through the same call; the package imports without
+the training stack."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from quadcone_gym import evaluation
+from quadcone_gym.evaluation import CallablePolicy, Evaluation, Policy, evaluate, protocol
+
+ROOT = Path(__file__).resolve().parents[1]
+MODEL = ROOT / "models" / "rotor_loss" / "model.zip"
+EPISODES = 5
+
+
+def test_the_package_imports_without_the_training_stack() -> None:
+    code = ("import sys, quadcone_gym.evaluation, quadcone_gym.evaluation.cli, quadcone_gym.evaluation.video; "
+            "print(sorted(m for m in ('torch', 'stable_baselines3', 'matplotlib', 'onnxruntime', 'moviepy') "
+            "if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
+    assert out.stdout.strip() == "[]"
+
+
+def test_default_seeds_are_the_protocol_seeds() -> None:
+    result = evaluate("zero")
+    assert isinstance(result, Evaluation) and result.env_id == "QuadCone-v0"
+    assert result.seeds == protocol.protocol_seeds() == list(range(1000, 1100))
+    assert [e.seed for e in result.episodes] == result.seeds
+    assert result.summary == evaluation.summarize(result.episodes)
+    assert result.summary["success_rate"] == 0.0  # the zero action falls
+
+
+@pytest.fixture(scope="module")
+def script_row(tmp_path_factory: pytest.TempPathFactory) -> dict:
+    """The row of ``train/evaluate.py`` for the committed rotor_loss policy on the first protocol seeds."""
+    out = tmp_path_factory.mktemp("eval")
+    subprocess.run([sys.executable, "train/evaluate.py", "--modes", "rotor_loss", "--controllers", "ppo",
+                    "--model", f"rotor_loss={MODEL}", "--episodes", str(EPISODES), "--plot-episodes", "0",
+                    "--out", str(out)], cwd=ROOT, check=True, capture_output=True)
+    (row,) = json.loads((out / "results.json").read_text())["rows"]
+    return dict(row)
+
+
+@pytest.fixture(scope="module")
+def sb3_result() -> Evaluation:
+    pytest.importorskip("stable_baselines3")
+    return evaluate(MODEL, mode="rotor_loss", seeds=protocol.protocol_seeds(EPISODES))
+
+
+def test_evaluate_gives_the_figures_of_the_script(script_row: dict, sb3_result: Evaluation) -> None:
+    assert sb3_result.records() == script_row["episodes"]  # every field of every episode, exactly
+    assert {k: script_row[k] for k in sb3_result.summary} == sb3_result.summary
+    assert all(e.success for e in sb3_result.episodes)
+
+
+def test_a_plain_callable_is_a_policy(sb3_result: Evaluation) -> None:
+    ppo = evaluation.PPOPolicy(MODEL)
+    assert isinstance(ppo, Policy)
+    seeds = protocol.protocol_seeds(EPISODES)
+    batch = evaluate(ppo.actions, mode="rotor_loss", seeds=seeds)  # obs (K, 35) -> actions (K, 8)
+    assert batch.records() == sb3_result.records()
+    one = evaluate(CallablePolicy(lambda o: ppo.actions(o[None, :])[0], batched=False), mode="rotor_loss",
+                   seeds=seeds)  # obs (35,) -> action (8,)
+    assert one.records() == sb3_result.records()
+
+
+def test_a_callable_of_the_wrong_shape_is_refused() -> None:
+    with pytest.raises(ValueError, match=r"shape \(3, 4\).*expected \(3, 8\)"):
+        evaluate(lambda obs: np.zeros((len(obs), 4)), seeds=[1000, 1001, 1002])
+
+
+def test_the_onnx_export_flies_like_the_sb3_model(tmp_path: Path, sb3_result: Evaluation) -> None:
+    pytest.importorskip("onnx")
+    pytest.importorskip("onnxruntime")
+    onnx_file = tmp_path / "rotor_loss.onnx"
+    subprocess.run([sys.executable, "train/export.py", "--model", str(MODEL), "--out", str(onnx_file)], cwd=ROOT,
+                   check=True, capture_output=True)
+    policy = evaluation.OnnxPolicy(onnx_file)
+    assert policy.env_id == "QuadCone-v0" and policy.env_kwargs == {"mode": "rotor_loss"}
+    result = evaluate(policy, policy.env_id, seeds=sb3_result.seeds, **policy.env_kwargs)
+    assert evaluate(onnx_file, mode="rotor_loss", seeds=sb3_result.seeds).records() == result.records()
+    # The file's actions equal the model's to ~1e-7; over 1000 closed-loop steps the episodes drift apart by
+    # a little, never in outcome.
+    for mine, ref in zip(result.episodes, sb3_result.episodes, strict=True):
+        assert (mine.seed, mine.steps, mine.survived, mine.success) == (ref.seed, ref.steps, ref.survived,
+                                                                          ref.success)
+        assert mine.ret == pytest.approx(ref.ret, rel=1e-3)
+        assert mine.pos_rms == pytest.approx(ref.pos_rms, rel=2e-2)
+        assert mine.max_tilt == pytest.approx(ref.max_tilt, abs=0.1)
+    assert asdict(result.episodes[0]).keys() == asdict(sb3_result.episodes[0]).keys()
