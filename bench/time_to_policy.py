@@ -253,7 +253,7 @@ def main(argv: list[str] | None = None) -> int:
     Path(f"{args.out}.md").write_text(md)
     print(md)
     if args.readme:
-        from quote import refill
+        from quadcone_gym.evaluation.report import refill
 
         refill(ROOT / "README.md", "bench/time_to_policy.md", md)
     return 0

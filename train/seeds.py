@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from quadcone_gym import artifacts
+from quadcone_gym.evaluation.report import refill
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -135,9 +136,6 @@ def main(argv: list[str] | None = None) -> int:
           "wall_time_s": r["training"].get("wall_time_s"),
           "success": {x["pattern"]: x["success_rate"] for x in r["result"]["rows"]}} for r in runs], indent=1))
     if args.doc is not None:
-        sys.path.insert(0, str(ROOT / "bench"))
-        from quote import refill
-
         out = args.out.resolve()
         refill(args.doc, str(out.relative_to(ROOT) if out.is_relative_to(ROOT) else out), text)
     print(text)
