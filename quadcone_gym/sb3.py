@@ -22,6 +22,7 @@ from .envs.quadcone import (
     open_loop_actions,
 )
 from .envs.vector import MAX_ENVS
+from .training.seeds import curriculum_seed
 
 __all__ = ["ActionRatePenalty", "Curriculum", "QuadConeSB3VecEnv"]
 
@@ -210,13 +211,12 @@ class Curriculum(BaseCallback):
     ``env_kwargs`` over those in use (``reconfigure``: over the YAML's, then over the earlier phases'), and
     every sub-env is reset. The episodes in flight are cut there; the rollout that ended before has already
     bootstrapped them from their value estimates. The sub-envs are then reseeded with
-    ``1_000_000 * (phase + 1) + seed`` (the model's seed, or 0), i.e. away from the evaluation seeds, so that
-    a run stays reproducible. A resumed run past N applies the phases it has passed at its first rollout.
+    ``1_000_000 * (phase + 1) + seed`` (the model's seed, or 0; `quadcone_gym.training.seeds.curriculum_seed`),
+    i.e. away from the evaluation seeds, so that a run stays reproducible. A resumed run past N applies the
+    phases it has passed at its first rollout.
 
     Works on `QuadConeSB3VecEnv` and on SB3's own vector envs of `QuadConeEnv` (as rl-zoo3 builds them),
     under any VecEnvWrapper (VecNormalize, VecMonitor, `ActionRatePenalty`)."""
-
-    SEED_BLOCK = 1_000_000
 
     def __init__(self, phases: Sequence[dict[str, Any]], verbose: int = 0) -> None:
         super().__init__(verbose)
@@ -250,7 +250,7 @@ class Curriculum(BaseCallback):
                 base.reconfigure(**kwargs)
             else:
                 base.env_method("reconfigure", **kwargs)
-        seed = self.SEED_BLOCK * (phase + 1) + int(self.model.seed or 0)
+        seed = curriculum_seed(phase, int(self.model.seed or 0))
         env.seed(seed)
         self.model._last_obs = env.reset()  # type: ignore[assignment]
         self.model._last_episode_starts = np.ones(env.num_envs, dtype=bool)

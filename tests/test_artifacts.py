@@ -17,7 +17,6 @@ import time
 import zipfile
 from collections.abc import Iterator
 from pathlib import Path
-from types import ModuleType
 from typing import Any
 
 import gymnasium as gym
@@ -30,9 +29,11 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from quadcone_gym import artifacts
+from quadcone_gym.evaluation import cli as evaluate_cli
+from quadcone_gym.evaluation import vecnormalize_path
 from quadcone_gym.sb3 import QuadConeSB3VecEnv
-
-from scripts import load_script
+from quadcone_gym.training import ppo_cli
+from quadcone_gym.training.records import RunRecord
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -50,10 +51,6 @@ QuadCone-v0:
   normalize: true
   policy_kwargs: "dict(net_arch=dict(pi=[32, 32], vf=[32, 32]))"
 """
-
-
-def load_module(name: str) -> ModuleType:
-    return load_script(name, f"train_{name}_artifacts")
 
 
 def tiny_hyperparams(directory: Path) -> Path:
@@ -79,9 +76,8 @@ def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def evaluate_rows(tmp: Path, model: Path, *extra: str, episodes: int = 3) -> list[dict[str, Any]]:
-    evaluate = load_module("evaluate")
     out = tmp / f"eval_{model.stem}_{len(extra)}"
-    assert evaluate.main(["--modes", "rotor_loss", "--controllers", "ppo", "--model", f"rotor_loss={model}",
+    assert evaluate_cli.main(["--modes", "rotor_loss", "--controllers", "ppo", "--model", f"rotor_loss={model}",
                           "--episodes", str(episodes), "--plot-episodes", "0", "--out", str(out), *extra]) == 0
     rows: list[dict[str, Any]] = json.loads((out / "results.json").read_text())["rows"]
     return rows
@@ -103,7 +99,7 @@ def test_naming_rule() -> None:
     assert artifacts.checkpoint_path("c", "ppo_healthy", 512) == Path("c/ppo_healthy_512_steps.zip")
     assert artifacts.checkpoint_steps("c/ppo_healthy_512_steps.zip") == 512
     assert artifacts.checkpoint_steps("c/model.zip") is None
-    assert load_module("evaluate").vecnormalize_path(Path("x/model.zip")) == Path("x/vecnormalize.pkl")
+    assert vecnormalize_path(Path("x/model.zip")) == Path("x/vecnormalize.pkl")
 
 
 def test_committed_models_load_with_their_statistics() -> None:
@@ -236,18 +232,16 @@ def test_checkpoint_without_its_statistics_is_refused_naming_the_file(
         artifacts.load(lone, QuadConeSB3VecEnv(1))
     assert expected in str(info.value)
 
-    evaluate = load_module("evaluate")
     with pytest.raises(SystemExit) as exit_info:
-        evaluate.main(["--modes", "rotor_loss", "--controllers", "ppo", "--model", f"rotor_loss={lone}",
+        evaluate_cli.main(["--modes", "rotor_loss", "--controllers", "ppo", "--model", f"rotor_loss={lone}",
                        "--episodes", "1", "--out", str(tmp_path / "e")])
     assert exit_info.value.code == 2
     err = capsys.readouterr().err
     assert expected in err and "--no-normalization" in err
 
     # Fine-tuning from it: an error naming the file, not fresh statistics.
-    train = load_module("train")
     with pytest.raises(SystemExit) as exit_info:
-        train.main(["--mode", "rotor_loss", "--hyperparams", str(tiny_hyperparams(tmp_path)), "--init-model",
+        ppo_cli.main(["--mode", "rotor_loss", "--hyperparams", str(tiny_hyperparams(tmp_path)), "--init-model",
                     str(lone), "--out", str(tmp_path / "ft"), "--timesteps", "256", "--tensorboard-log", ""])
     assert exit_info.value.code == 2
     err = capsys.readouterr().err
@@ -296,17 +290,15 @@ def test_policy_for_another_env_is_refused_with_both_shapes(obs_dim: int, act_di
     what = "observation" if obs_dim != 35 else "action"
     assert all(n in str(info.value) for n in named) and what in str(info.value), info.value
 
-    evaluate = load_module("evaluate")
     with pytest.raises(SystemExit) as exit_info:
-        evaluate.main(["--modes", "rotor_loss", "--controllers", "ppo", "--model", f"rotor_loss={path}",
+        evaluate_cli.main(["--modes", "rotor_loss", "--controllers", "ppo", "--model", f"rotor_loss={path}",
                        "--episodes", "1", "--out", str(tmp_path / "e")])
     assert exit_info.value.code == 2
     err = capsys.readouterr().err
     assert all(n in err for n in named), err
 
-    train = load_module("train")
     with pytest.raises(SystemExit) as exit_info:
-        train.main(["--mode", "rotor_loss", "--hyperparams", str(tiny_hyperparams(tmp_path)), "--init-model",
+        ppo_cli.main(["--mode", "rotor_loss", "--hyperparams", str(tiny_hyperparams(tmp_path)), "--init-model",
                     str(path), "--out", str(tmp_path / "ft"), "--timesteps", "256", "--tensorboard-log", ""])
     assert exit_info.value.code == 2
     err = capsys.readouterr().err
@@ -363,10 +355,9 @@ def leftovers(directory: Path) -> list[str]:
 
 def test_failed_writes_leave_the_old_files_intact(tiny_run: Path, tmp_path: Path,
                                                   monkeypatch: pytest.MonkeyPatch) -> None:
-    train = load_module("train")
     for name in ("model.zip", "vecnormalize.pkl"):
         shutil.copy(tiny_run / name, tmp_path / name)
-    record = train.RunRecord(tmp_path / "training.json", {"segments": [], "status": "running"})
+    record = RunRecord(tmp_path / "training.json", {"segments": [], "status": "running"})
     record.update()
     old = {name: (tmp_path / name).read_bytes() for name in ("model.zip", "vecnormalize.pkl", "training.json")}
     loaded = artifacts.load(tmp_path / "model.zip", QuadConeSB3VecEnv(4), training=True)
@@ -513,18 +504,17 @@ def test_interrupted_training_resumes_to_its_budget(sig: signal.Signals, tmp_pat
 
 
 def test_resume_refuses_a_finished_run_and_other_settings(tiny_run: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    train = load_module("train")
     with pytest.raises(SystemExit):
-        train.main(["--resume", str(tiny_run)])
+        ppo_cli.main(["--resume", str(tiny_run)])
     assert "has finished (1024 steps)" in capsys.readouterr().err
     with pytest.raises(SystemExit):
-        train.main(["--resume", str(tiny_run), "--timesteps", "5"])
+        ppo_cli.main(["--resume", str(tiny_run), "--timesteps", "5"])
     assert "--timesteps cannot be given beside it" in capsys.readouterr().err
     with pytest.raises(SystemExit):
-        train.main(["--resume", str(tiny_run / "checkpoints")])
+        ppo_cli.main(["--resume", str(tiny_run / "checkpoints")])
     assert f"no {tiny_run / 'checkpoints' / 'training.json'}" in capsys.readouterr().err
     with pytest.raises(SystemExit):
-        train.main(["--fresh-statistics", "--out", str(tiny_run / "x")])
+        ppo_cli.main(["--fresh-statistics", "--out", str(tiny_run / "x")])
     assert "--fresh-statistics only applies to --init-model" in capsys.readouterr().err
 
 

@@ -15,8 +15,7 @@ from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 import quadcone_gym  # noqa: F401
 from quadcone_gym.envs.vector import QuadConeVectorEnv
 from quadcone_gym.sb3 import ActionRatePenalty, Curriculum, QuadConeSB3VecEnv
-
-from scripts import load_script
+from quadcone_gym.training.hyperparams import yaml_callbacks
 
 
 def lags(core: object, n: int) -> list[float]:
@@ -134,13 +133,12 @@ def test_curriculum_on_sb3_s_own_vector_env_of_gym_make() -> None:
 
 
 def test_train_py_reads_the_yaml_callback_entry() -> None:
-    train = load_script("train", "curriculum_train")
-    (cb,) = train.yaml_callbacks([{"quadcone_gym.sb3.Curriculum": {
+    (cb,) = yaml_callbacks([{"quadcone_gym.sb3.Curriculum": {
         "phases": [{"from_step": 100, "env_kwargs": {"gust_max": 0.25}}]}}])
     assert isinstance(cb, Curriculum) and cb.phases[0]["env_kwargs"] == {"gust_max": 0.25}
-    assert train.yaml_callbacks(None) == []
+    assert yaml_callbacks(None) == []
     with pytest.raises(ValueError, match="callback: 'quadcone_gym.sb3.QuadConeSB3VecEnv' is not a stable-baselines3"):
-        train.yaml_callbacks("quadcone_gym.sb3.QuadConeSB3VecEnv")
+        yaml_callbacks("quadcone_gym.sb3.QuadConeSB3VecEnv")
 
 
 def test_a_resumed_run_past_the_switch_enters_the_phase_at_its_first_rollout() -> None:

@@ -8,7 +8,6 @@ import re
 import subprocess
 import sys
 from pathlib import Path
-from types import ModuleType
 from typing import Any
 
 import gymnasium as gym
@@ -19,17 +18,16 @@ import pytest
 import stable_baselines3  # noqa: F401
 import torch  # noqa: F401
 
-from scripts import load_script
+from quadcone_gym.evaluation import PPOPolicy, evaluate_mode, open_loop_policy, report, run_episode, zero_policy
+from quadcone_gym.evaluation.cli import DEFAULT_TEMPLATE
+from quadcone_gym.evaluation.protocol import overlaps_protocol, protocol_seeds
+from quadcone_gym.training.seeds import check_seed_range, curriculum_seed, runner_seeds, segment_seed
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs" / "results" / "results.json"
 MODES = ("healthy", "rotor_loss", "fault_injection")
 CHECK_EPISODES = 10
 TARGET = np.array([0.0, 0.0, 1.0])
-
-
-def load_module(name: str) -> ModuleType:
-    return load_script(name, f"train_{name}")
 
 
 def test_train_then_evaluate_smoke(tmp_path: Path) -> None:
@@ -69,11 +67,24 @@ def test_train_then_evaluate_smoke(tmp_path: Path) -> None:
 
 
 def test_training_refuses_evaluation_seeds(tmp_path: Path) -> None:
-    train = load_module("train")
     with pytest.raises(ValueError, match="reserved evaluation seeds"):
-        train.check_seed_range(990, 16, "training")
-    train.check_seed_range(0, 16, "training")
-    train.check_seed_range(1100, 16, "training")
+        check_seed_range(990, 16, "training")
+    check_seed_range(0, 16, "training")
+    check_seed_range(1100, 16, "training")
+
+
+def test_derived_training_seeds_keep_their_values_and_avoid_the_protocol() -> None:
+    # The seeds the committed runs used: a resumed segment's next block (past 1000-1099), a curriculum
+    # phase's (1_000_000 per phase) and an RLlib runner's sub-envs (from 2**20).
+    assert [segment_seed(0, 8, k) for k in range(3)] == [0, 8, 16]
+    assert segment_seed(984, 8, 1) == 992 and segment_seed(984, 8, 2) == 1100 and segment_seed(992, 8, 1) == 1100
+    assert curriculum_seed(0, 7) == 1_000_007 and curriculum_seed(2, 0) == 3_000_000
+    assert runner_seeds(3, 4) == [2**20 + 12, 2**20 + 13, 2**20 + 14, 2**20 + 15]
+    for seed in (0, 500, 984, 992, 1099, 5000):
+        for k in range(4):
+            assert not overlaps_protocol(segment_seed(seed, 8, k + 1), 8)
+            assert not overlaps_protocol(curriculum_seed(k, seed))
+        assert not any(overlaps_protocol(s) for s in runner_seeds(seed, 64))
 
 
 def protocol_episode(env: gym.Env, policy: Any, seed: int) -> dict[str, Any]:
@@ -107,11 +118,9 @@ def protocol_episode(env: gym.Env, policy: Any, seed: int) -> dict[str, Any]:
 def test_episode_metrics_follow_the_protocol(controller: str, succeeds: bool) -> None:
     # The committed rotor_loss policy hovers through the episode (success and survival branches);
     # the zero action drifts away and is terminated (the failure branches).
-    evaluate = load_module("evaluate")
-    policy = evaluate.PPOPolicy(ROOT / "models" / "rotor_loss" / "model.zip") if controller == "ppo" \
-        else evaluate.zero_policy
+    policy = PPOPolicy(ROOT / "models" / "rotor_loss" / "model.zip") if controller == "ppo" else zero_policy
     env = gym.make("QuadCone-v0", mode="rotor_loss")
-    ep = evaluate.run_episode(env, policy, 1000)
+    ep = run_episode(env, policy, 1000)
     ref = protocol_episode(env, policy, 1000)
     assert ep.success is succeeds and ep.survived is succeeds
     assert ep.steps == ref["steps"] and (ep.steps == 1000) is succeeds
@@ -136,11 +145,10 @@ def test_committed_results_reproduce_episode_by_episode(row: dict[str, Any], mon
     # float32 rounding of the network (MKL kernels differ between CPUs), which the closed loop grows to
     # a few 1e-2 in a 1000-step return (3e-5 relative), hence the relative bound on the return.
     monkeypatch.chdir(ROOT)  # the rows name their models relative to the repository
-    evaluate = load_module("evaluate")
-    policy = {"ppo": lambda: evaluate.PPOPolicy(Path(row["model"])), "open_loop": lambda: evaluate.open_loop_policy,
-              "zero": lambda: evaluate.zero_policy}[row["controller"]]()
-    seeds = list(range(evaluate.FIRST_SEED, evaluate.FIRST_SEED + CHECK_EPISODES))
-    episodes, _ = evaluate.evaluate(row["mode"], policy, seeds)
+    policy = {"ppo": lambda: PPOPolicy(Path(row["model"])), "open_loop": lambda: open_loop_policy,
+              "zero": lambda: zero_policy}[row["controller"]]()
+    seeds = protocol_seeds(CHECK_EPISODES)
+    episodes, _ = evaluate_mode(row["mode"], policy, seeds)
     for got, want in zip(episodes, row["episodes"][:CHECK_EPISODES], strict=True):
         where = f"{row['mode']} {row['controller']} seed {want['seed']}"
         assert got.seed == want["seed"]
@@ -173,9 +181,9 @@ def test_committed_rows_summarise_their_episodes() -> None:
 
 def test_docs_quote_the_committed_results(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     # The tables of the README, docs/results.md and docs/results/results.md, regenerated from
-    # results.json with evaluate.py's own table functions: a hand edit or a stale copy fails.
+    # results.json with the evaluation's own table functions (quadcone_gym.evaluation.report): a hand edit or
+    # a stale copy fails.
     monkeypatch.chdir(ROOT)  # models_table reads each row's training.json by its relative path
-    evaluate = load_module("evaluate")
     data = json.loads(RESULTS.read_text())
     fix = "rerun python train/evaluate.py --report docs/results.md and copy its README table"
 
@@ -183,14 +191,14 @@ def test_docs_quote_the_committed_results(tmp_path: Path, monkeypatch: pytest.Mo
     header = "| mode | controller | return (mean ± std) | success | pos_rms [m] | max_tilt [deg] |"
     block = re.search(re.escape(header) + r"\n(?:\|.*\|\n)+", readme)
     assert block, "README has no results table"
-    assert block.group(0) == evaluate.readme_table(data["rows"]), f"README's results table is stale: {fix}"
+    assert block.group(0) == report.readme_table(data["rows"]), f"README's results table is stale: {fix}"
 
-    report = tmp_path / "results.md"
-    evaluate.write_report(report, evaluate.DEFAULT_TEMPLATE, data, tmp_path / "results")
+    written = tmp_path / "results.md"
+    report.write_report(written, DEFAULT_TEMPLATE, data, tmp_path / "results")
     committed = (ROOT / "docs" / "results.md").read_text()
-    assert report.read_text() == committed, f"docs/results.md is stale: {fix}"
+    assert written.read_text() == committed, f"docs/results.md is stale: {fix}"
 
     seeds = data["seeds"]
     table = (f"Generated by `{data['command']}`: {data['episodes']} episodes per row, reset seeds "
-             f"{seeds[0]}-{seeds[1]}.\n\n" + evaluate.markdown_table(data["rows"]))
+             f"{seeds[0]}-{seeds[1]}.\n\n" + report.markdown_table(data["rows"]))
     assert (ROOT / "docs" / "results" / "results.md").read_text() == table, f"docs/results/results.md is stale: {fix}"
