@@ -1,13 +1,14 @@
-"""ONNX export (train/export.py): the file's actions equal stable-baselines3's ``predict`` on observations of
-real episodes (max |diff| <= 1e-5), with the normalisation and the action clipping folded in."""
+"""ONNX export (train/export.py, `quadcone_gym.training.export`): the file's actions equal stable-baselines3's
+``predict`` on observations of real episodes (max |diff| <= 1e-5), with the normalisation and the action clipping
+folded in."""
 
 from __future__ import annotations
 
+import ast
 import json
 import subprocess
 import sys
 from pathlib import Path
-from types import ModuleType
 
 import numpy as np
 import pytest
@@ -16,17 +17,15 @@ pytest.importorskip("stable_baselines3")
 pytest.importorskip("onnx")
 pytest.importorskip("onnxruntime")
 
-from scripts import load_script
+from quadcone_gym.training import export
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "train" / "export.py"
 
 
-def load_export() -> ModuleType:
-    return load_script("export", "train_export")
-
-
-export = load_export()
+def test_the_help_describes_the_script_by_its_docstring() -> None:
+    doc = ast.get_docstring(ast.parse(SCRIPT.read_text()), clean=False)
+    assert doc is not None and doc.split("\n\n")[0] == export.DESCRIPTION
 
 
 @pytest.fixture(scope="module", params=["rotor_loss", "robust"])
