@@ -1,4 +1,5 @@
-"""train/rllib_train.py: RLlib PPO on the native vector env, its checkpoints and their protocol evaluation.
+"""train/rllib_train.py (`quadcone_gym.training.rllib`): RLlib PPO on the native vector env, its checkpoints and
+their protocol evaluation.
 
 Needs ``quadcone-gym[rllib]`` (Ray RLlib and torch); skipped without it. The env runner tests use a local
 ``SingleAgentEnvRunner`` (no Ray cluster); the training test starts a local Ray with 2 CPUs and 2 env runners.
@@ -12,17 +13,17 @@ import subprocess
 import sys
 from collections.abc import Iterator
 from pathlib import Path
-from types import ModuleType
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import pytest
 
-from scripts import load_script
-
 pytest.importorskip("ray.rllib")
 pytest.importorskip("torch")
+
+import quadcone_gym
+from quadcone_gym.training import rllib, rllib_cli, rllib_eval
 
 # RLlib registers its env runner's env under one gymnasium id, again for every runner it builds.
 pytestmark = pytest.mark.filterwarnings("ignore:.*Overriding environment rllib-single-agent-env-v0")
@@ -33,12 +34,6 @@ SCRIPT = ROOT / "train" / "rllib_train.py"
 SMALL = ["--num-env-runners", "2", "--envs-per-runner", "4",
          "--hp", "train_batch_size_per_learner=512", "minibatch_size=256", "num_epochs=1",
          "model.fcnet_hiddens=[32,32]"]
-
-
-@pytest.fixture(scope="module")
-def rt() -> ModuleType:
-    # Registered in sys.modules under its alias: RLlib's workers get its env creator pickled by value.
-    return load_script("rllib_train", "train_rllib_train")
 
 
 class CountingCore:
@@ -56,24 +51,24 @@ class CountingCore:
         return getattr(self.core, name)
 
 
-def local_runner(rt: ModuleType, env_kwargs: dict[str, Any], n: int, seed: int) -> Any:
+def local_runner(env_kwargs: dict[str, Any], n: int, seed: int) -> Any:
     from ray.rllib.env.single_agent_env_runner import SingleAgentEnvRunner
 
-    hp = rt.load_hyperparams(rt.DEFAULT_HYPERPARAMS)
+    hp = rllib.load_hyperparams(rllib.DEFAULT_HYPERPARAMS)
     # A small network with RLlib's state-dependent log-std starting near 0: wide exploration, so that the
     # replay test sees episodes both crash and reach their time limit.
     hp["model"] = {"fcnet_hiddens": [32, 32], "vf_share_layers": False}
-    rt.register_env()
-    config = rt.build_config("QuadCone-v0", env_kwargs, hp, num_env_runners=0, envs_per_runner=n, seed=seed)
+    rllib.register_env()
+    config = rllib.build_config("QuadCone-v0", env_kwargs, hp, num_env_runners=0, envs_per_runner=n, seed=seed)
     return SingleAgentEnvRunner(config=config)
 
 
-def test_env_runner_steps_the_native_vector_env_one_rust_call_per_batch(rt: ModuleType) -> None:
+def test_env_runner_steps_the_native_vector_env_one_rust_call_per_batch() -> None:
     n = 4
-    runner = local_runner(rt, {"mode": "rotor_loss"}, n, seed=3)
+    runner = local_runner({"mode": "rotor_loss"}, n, seed=3)
     try:
         core_env = runner.env.unwrapped
-        assert isinstance(core_env, rt.quadcone_gym.QuadConeVectorEnv)
+        assert isinstance(core_env, quadcone_gym.QuadConeVectorEnv)
         assert runner.env.num_envs == n and core_env.metadata["autoreset_mode"] == gym.vector.AutoresetMode.NEXT_STEP
         counter = CountingCore(core_env._core)
         core_env._core = counter
@@ -85,18 +80,18 @@ def test_env_runner_steps_the_native_vector_env_one_rust_call_per_batch(rt: Modu
         runner.stop()
 
 
-def test_env_runner_episodes_are_the_single_env_episodes_of_distinct_training_seeds(rt: ModuleType) -> None:
+def test_env_runner_episodes_are_the_single_env_episodes_of_distinct_training_seeds() -> None:
     """NEXT_STEP autoreset as RLlib records it: each sub-env's consecutive episodes, replayed in one
     ``gym.make`` env from its training seed with the actions the runner sent, give the same observations,
     rewards and terminated/truncated flags; the reset step between two episodes is not an episode step."""
     n, seed, limit = 3, 5, 80  # with these seeds some first episodes crash before step 80
     kwargs = {"mode": "rotor_loss", "max_episode_steps": limit}
-    runner = local_runner(rt, kwargs, n, seed=seed)
+    runner = local_runner(kwargs, n, seed=seed)
     try:
         episodes = runner.sample(num_timesteps=200 * n, explore=True)
     finally:
         runner.stop()
-    seeds = [rt.TRAIN_SEED_BASE + seed * n + i for i in range(n)]
+    seeds = [2**20 + seed * n + i for i in range(n)]  # quadcone_gym.training.seeds.runner_seeds
     assert not set(seeds) & set(range(1000, 1100))
     replayed = set()
     ends = set()
@@ -126,16 +121,15 @@ def test_env_runner_episodes_are_the_single_env_episodes_of_distinct_training_se
     assert ends == {"terminated", "truncated"}
 
 
-def test_policy_from_a_module_checkpoint_gives_the_runners_deterministic_actions(rt: ModuleType,
-                                                                                 tmp_path: Path) -> None:
+def test_policy_from_a_module_checkpoint_gives_the_runners_deterministic_actions(tmp_path: Path) -> None:
     n = 3
-    runner = local_runner(rt, {"mode": "rotor_loss"}, n, seed=7)
+    runner = local_runner({"mode": "rotor_loss"}, n, seed=7)
     try:
         runner.module.save_to_path(str(tmp_path / "module"))
         episodes = runner.sample(num_timesteps=5 * n, explore=False)
     finally:
         runner.stop()
-    policy = rt.RLlibPolicy(tmp_path / "module")
+    policy = rllib_eval.RLlibPolicy(tmp_path / "module")
     for ep in episodes:
         obs = np.asarray(ep.get_observations()[:-1], dtype=np.float32)
         expected = np.clip(np.asarray(ep.get_actions()), -1, 1)
@@ -152,9 +146,9 @@ def local_ray() -> Iterator[None]:
 
 
 @pytest.fixture(scope="module")
-def trained(rt: ModuleType, local_ray: None, tmp_path_factory: pytest.TempPathFactory) -> Path:
+def trained(local_ray: None, tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("rllib") / "run"
-    code = rt.main(["--mode", "rotor_loss", "--iterations", "2", *SMALL, "--eval-episodes", "1", "--seed", "11",
+    code = rllib_cli.main(["--mode", "rotor_loss", "--iterations", "2", *SMALL, "--eval-episodes", "1", "--seed", "11",
                     "--out", str(out)])
     assert code == 0
     return out
@@ -174,11 +168,13 @@ def test_training_writes_a_checkpoint_and_a_record_of_native_vector_env_runners(
     assert (trained / "checkpoint" / "learner_group" / "learner" / "rl_module" / "default_policy").is_dir()
 
 
-def test_checkpoint_reloads_and_flies_a_protocol_episode(rt: ModuleType, trained: Path) -> None:
-    policy = rt.RLlibPolicy(trained / "checkpoint")
+def test_checkpoint_reloads_and_flies_a_protocol_episode(trained: Path) -> None:
+    policy = rllib_eval.RLlibPolicy(trained / "checkpoint")
     # The free log-std started at the file's log_std_init (-1) and moved little in two small iterations.
     np.testing.assert_allclose(policy.module.pi.log_std.detach().numpy(), -1.0, atol=0.05)
-    episodes, _ = rt.evaluate.evaluate_batched("rotor_loss", policy, [1000])
+    from quadcone_gym.evaluation import evaluate_batched
+
+    episodes, _ = evaluate_batched("rotor_loss", policy, [1000])
     (ep,) = episodes
     assert ep.seed == 1000 and 1 <= ep.steps <= 1000
     for value in (ep.ret, ep.pos_rms, ep.max_tilt, ep.max_distance):
