@@ -20,16 +20,16 @@ import subprocess
 import sys
 from pathlib import Path
 
+from quadcone_gym.evaluation.protocol import seed_span
+from quadcone_gym.training.hyperparams import load_hyperparams
+
 HERE = Path(__file__).resolve().parent
 HYPERPARAMS = HERE / "hyperparams" / "quickstart.yml"
 
 
 def default_budget() -> int:
     """The quickstart's budget: ``n_timesteps`` of its hyperparameter file."""
-    import yaml
-
-    with open(HYPERPARAMS) as f:
-        return int(yaml.safe_load(f)["QuadCone-v0"]["n_timesteps"])
+    return int(load_hyperparams(HYPERPARAMS, "QuadCone-v0")["n_timesteps"])
 
 
 def run(cmd: list[str]) -> int:
@@ -75,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
     if rc != 0:
         return rc
     rows = json.loads((eval_dir / "results.json").read_text())["rows"]
-    print(f"\nFault-mode (rotor_loss) hover, reset seeds 1000-{999 + args.episodes}:")
+    print(f"\nFault-mode (rotor_loss) hover, reset seeds {seed_span(n=args.episodes)}:")
     for row in rows:
         print(f"  {row['controller']:>10}: return {row['return_mean']:8.1f} ± {row['return_std']:6.1f}, "
               f"success {100 * row['success_rate']:5.1f} %")
