@@ -19,7 +19,8 @@ import stable_baselines3  # noqa: F401
 import torch  # noqa: F401
 
 import quadcone_gym  # noqa: F401
-from quadcone_gym import scenarios
+from quadcone_gym import evaluation, scenarios
+from quadcone_gym.evaluation import suite
 from quadcone_gym.sb3 import ActionRatePenalty, QuadConeSB3VecEnv
 
 from scripts import load_script
@@ -222,15 +223,14 @@ def test_v1_training_with_yaml_env_kwargs_then_the_suite_smoke(tmp_path: Path) -
 def test_the_robust_policy_flies_its_reported_success() -> None:
     """A handful of protocol seeds per fault pattern at v1's defaults: the success is at least 80 % of
     the figure the report gives for that row."""
-    evaluate = load_module("evaluate")
     report = json.loads(REPORT.read_text())
-    policy = evaluate.suite_policy("robust", {"robust": MODEL})
+    policy = suite.suite_policy("robust", {"robust": MODEL})
     seeds = list(range(1000, 1000 + SEEDS_PER_PATTERN))
     for pattern in scenarios.PATTERNS:
         row = next(r for r in report["rows"] if (r["controller"], r["pattern"], r["condition"]) ==
                    ("robust", pattern, "defaults"))
-        episodes, _ = evaluate.evaluate_batched(None, policy, seeds, env_id="QuadCone-v1",
-                                                env_kwargs=row["env_kwargs"])
+        episodes, _ = evaluation.evaluate_batched(None, policy, seeds, env_id="QuadCone-v1",
+                                                  env_kwargs=row["env_kwargs"])
         success = np.mean([e.success for e in episodes])
         assert success >= 0.8 * row["success_rate"], (pattern, success, row["success_rate"])
 
