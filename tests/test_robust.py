@@ -8,7 +8,6 @@ import json
 import subprocess
 import sys
 from pathlib import Path
-from types import ModuleType
 
 import gymnasium as gym
 import numpy as np
@@ -20,20 +19,16 @@ import torch  # noqa: F401
 
 import quadcone_gym  # noqa: F401
 from quadcone_gym import evaluation, scenarios
+from quadcone_gym._cli import parse_env_kwargs
 from quadcone_gym.evaluation import suite
 from quadcone_gym.sb3 import ActionRatePenalty, QuadConeSB3VecEnv
-
-from scripts import load_script
+from quadcone_gym.training import finished_run, hyperparams, ppo
 
 ROOT = Path(__file__).resolve().parents[1]
 MODEL = ROOT / "models" / "robust" / "model.zip"
 REPORT = ROOT / "docs" / "robust_policy" / "results.json"
 #: Protocol seeds flown per fault pattern by the committed-policy test.
 SEEDS_PER_PATTERN = 8
-
-
-def load_module(name: str) -> ModuleType:
-    return load_script(name, f"robust_{name}")
 
 
 def config(**kwargs: object) -> dict[str, object]:
@@ -129,45 +124,42 @@ def test_action_rate_penalty_charges_the_change_of_the_clipped_action() -> None:
 # --- train.py: env id and env_kwargs ------------------------------------------------------------------
 
 def test_env_kwargs_come_from_the_yaml_then_mode_then_the_cli(tmp_path: Path) -> None:
-    train = load_module("train")
     hp = tmp_path / "hp.yml"
     hp.write_text("QuadCone-v1:\n  env_kwargs:\n    failed_rotors: [1, 3]\n    gust_max: 0.2\n  n_timesteps: 10\n")
-    env_id, entry = train.load_entry(hp)
+    env_id, entry = hyperparams.load_entry(hp)
     assert env_id == "QuadCone-v1" and entry["env_kwargs"] == {"failed_rotors": [1, 3], "gust_max": 0.2}
-    kwargs, mode = train.env_settings(env_id, entry["env_kwargs"], "rotor_loss",
-                                      train.parse_env_kwargs(["gust_max=0.3", "stuck_cones=[2]"]))
+    kwargs, mode = ppo.env_settings(env_id, entry["env_kwargs"], "rotor_loss",
+                                      parse_env_kwargs(["gust_max=0.3", "stuck_cones=[2]"]))
     assert mode == "rotor_loss"
     assert kwargs == {"failed_rotors": [1, 3], "gust_max": 0.3, "mode": "rotor_loss", "stuck_cones": [2]}
-    venv = train.make_vec_env(env_id, kwargs, 2, 0).venv
+    venv = ppo.make_vec_env(env_id, kwargs, 2, 0).venv
     cfg = venv._core.config()
     assert (cfg["mode"], cfg["observation"], cfg["gust_max"], cfg["stuck_cones"]) == ("rotor_loss", "v1", 0.3, (2,))
     with pytest.raises(ValueError, match="expected key=value"):
-        train.parse_env_kwargs(["gust_max"])
+        parse_env_kwargs(["gust_max"])
     two = tmp_path / "two.yml"
     two.write_text("QuadCone-v0: {n_timesteps: 1}\nQuadCone-v1: {n_timesteps: 1}\n")
     with pytest.raises(ValueError, match="choose one with --env"):
-        train.load_entry(two)
-    assert train.load_entry(two, "QuadCone-v0")[0] == "QuadCone-v0"
+        hyperparams.load_entry(two)
+    assert hyperparams.load_entry(two, "QuadCone-v0")[0] == "QuadCone-v0"
 
 
 def test_every_hyperparameter_file_names_its_mode() -> None:
-    train = load_module("train")
     for path in sorted((ROOT / "train" / "hyperparams").glob("*.yml")):
-        _, hp = train.load_entry(path)
+        _, hp = hyperparams.load_entry(path)
         assert "mode" in hp["env_kwargs"], path.name
 
 
 def test_vec_env_wrappers_are_read_as_rl_zoo3_reads_them() -> None:
-    train = load_module("train")
-    ((cls, kwargs),) = train.vec_env_wrappers([{"quadcone_gym.sb3.ActionRatePenalty": {"weight": 0.5}}])
+    ((cls, kwargs),) = hyperparams.vec_env_wrappers([{"quadcone_gym.sb3.ActionRatePenalty": {"weight": 0.5}}])
     assert cls is ActionRatePenalty and kwargs == {"weight": 0.5}
-    assert train.vec_env_wrappers("quadcone_gym.sb3.ActionRatePenalty") == [(ActionRatePenalty, {})]
-    assert train.vec_env_wrappers(None) == []
+    assert hyperparams.vec_env_wrappers("quadcone_gym.sb3.ActionRatePenalty") == [(ActionRatePenalty, {})]
+    assert hyperparams.vec_env_wrappers(None) == []
     for bad, needle in (("quadcone_gym.sb3.QuadConeSB3VecEnv", "not a stable-baselines3 VecEnvWrapper"),
                         ("nowhere.Wrapper", "cannot import"), ([{"a.B": {}, "c.D": {}}], "one class name")):
         with pytest.raises(ValueError, match=needle):
-            train.vec_env_wrappers(bad)
-    venv = train.make_vec_env("QuadCone-v1", {}, 2, 0, train.vec_env_wrappers(
+            hyperparams.vec_env_wrappers(bad)
+    venv = ppo.make_vec_env("QuadCone-v1", {}, 2, 0, hyperparams.vec_env_wrappers(
         [{"quadcone_gym.sb3.ActionRatePenalty": {"weight": 0.25}}])).venv
     assert isinstance(venv, ActionRatePenalty) and venv.weight == 0.25
 
@@ -236,14 +228,13 @@ def test_the_robust_policy_flies_its_reported_success() -> None:
 
 
 def test_seeds_script_takes_the_committed_run_only_for_its_own_hyperparameters(tmp_path: Path) -> None:
-    seeds = load_module("seeds")
     record, hp = ROOT / "models" / "robust" / "training.json", ROOT / "train" / "hyperparams" / "robust.yml"
-    assert seeds.finished_run(record, hp, None)["seed"] == 0
-    assert seeds.finished_run(record, hp, 1024) is None  # another budget
+    assert finished_run(record, hp, None)["seed"] == 0
+    assert finished_run(record, hp, 1024) is None  # another budget
     other = tmp_path / "robust.yml"
     other.write_text(hp.read_text().replace("gae_lambda: 0.95", "gae_lambda: 0.9"))
-    assert seeds.finished_run(record, other, None) is None
-    assert seeds.finished_run(tmp_path / "none" / "training.json", hp, None) is None
+    assert finished_run(record, other, None) is None
+    assert finished_run(tmp_path / "none" / "training.json", hp, None) is None
 
 
 def test_seeds_script_trains_measures_and_tabulates(tmp_path: Path) -> None:
