@@ -7,7 +7,7 @@ native vector env (``gym.make_vec(..., vectorization_mode="vector_entry_point")`
 sub-env i reset with its own seed), the controller called once per step on the stacked observations. A
 sub-env reset with seed s flies bitwise the episode of ``gym.make("QuadCone-v0", mode=mode)`` reset with
 seed s, and the PPO policy is evaluated row by row (`rowwise_linear`), so that every episode and metric is
-bitwise the one of the one-env-at-a-time loop (`evaluate(..., batched=False)`, kept as the reference;
+bitwise the one of the one-env-at-a-time loop (`evaluate_mode(..., batched=False)`, kept as the reference;
 ``tests/test_batched_eval.py``):
 
 - ``ppo``: the trained policy ``models/<mode>/model.zip`` or ``--model MODE=PATH`` (deterministic
