@@ -63,19 +63,7 @@ The code is the package's: `quadcone_gym.training.ppo_cli` (this command line), 
 
 from __future__ import annotations
 
-# Beside main, the names that the scripts and tests loading this file still take from it
-# (bench/time_to_policy.py, train/seeds.py, tests/test_robust.py); new code imports them from quadcone_gym.training.
-from quadcone_gym._cli import parse_env_kwargs  # noqa: F401
-from quadcone_gym.training.hyperparams import (  # noqa: F401
-    hyperparams_record,
-    load_entry,
-    load_hyperparams,
-    ppo_arguments,
-    vec_env_wrappers,
-)
-from quadcone_gym.training.ppo import MAX_EPISODE_STEPS, env_settings, make_vec_env  # noqa: F401
 from quadcone_gym.training.ppo_cli import main
-from quadcone_gym.training.seeds import check_seed_range  # noqa: F401
 
 if __name__ == "__main__":
     raise SystemExit(main())
