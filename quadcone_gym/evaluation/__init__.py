@@ -2,12 +2,13 @@
 
 Evaluate a policy::
 
-    from quadcone_gym.evaluation import CallablePolicy, evaluate
+    import numpy as np
+    from quadcone_gym.evaluation import evaluate
 
     result = evaluate("models/rotor_loss/model.zip", mode="rotor_loss")   # seeds 1000-1099
     result.summary["success_rate"], result.episodes[0].pos_rms
 
-    hover = evaluate(lambda obs: -0.1 * obs[:, :8], "QuadCone-v1", seeds=range(1000, 1010))
+    zero = evaluate(lambda obs: np.zeros((len(obs), 8)), "QuadCone-v1", seeds=range(1000, 1010))
 
 `evaluate` (`runner`) flies one episode per reset seed of ``gym.make(env_id, **env_kwargs)``, all at once in
 one native vector env, and returns an `Evaluation`: the per-episode `Episode` records and their aggregates

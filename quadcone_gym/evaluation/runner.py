@@ -29,8 +29,8 @@ import quadcone_gym  # noqa: F401  (registers the envs)
 from quadcone_gym import _core, observation_index
 from quadcone_gym._cli import spec_kwargs
 
-from . import protocol
 from .policies import Policy, as_policy, load_policy
+from .protocol import ENV_ID, PROTOCOL_SEEDS, is_success
 
 __all__ = ["COS_TILT_INDEX", "Episode", "Evaluation", "Trace", "evaluate", "evaluate_batched", "evaluate_mode",
            "run_episode", "summarize", "tilt_deg"]
@@ -83,7 +83,7 @@ def episode_record(seed: int, ret: float, survived: bool, distances: NDArray[np.
     """The record of one flown episode from its distances (at the reset and after every step), largest tilt,
     summed action change and the env's ``fault_time`` (negative or nan: no fault)."""
     return Episode(
-        seed=seed, ret=ret, survived=survived, success=protocol.is_success(survived, float(distances.max())),
+        seed=seed, ret=ret, survived=survived, success=is_success(survived, float(distances.max())),
         pos_rms=float(np.sqrt(np.mean(distances**2))), max_tilt=max_tilt, steps=steps,
         max_distance=float(distances.max()),
         fault_time=fault_time if math.isfinite(fault_time) and fault_time >= 0 else None,
@@ -133,7 +133,7 @@ def evaluate_mode(mode: str, policy: Any, seeds: list[int], trace_seeds: tuple[i
     reference loop; same episodes bitwise)."""
     if batched:
         return evaluate_batched(mode, policy, seeds, trace_seeds)
-    env = gym.make(protocol.ENV_ID, mode=mode)
+    env = gym.make(ENV_ID, mode=mode)
     episodes: list[Episode] = []
     traces: dict[int, Trace] = {}
     for seed in seeds:
@@ -146,7 +146,7 @@ def evaluate_mode(mode: str, policy: Any, seeds: list[int], trace_seeds: tuple[i
 
 
 def evaluate_batched(mode: str | None, policy: Policy, seeds: list[int], trace_seeds: tuple[int, ...] = (),
-                     env_id: str = protocol.ENV_ID, env_kwargs: dict[str, Any] | None = None,
+                     env_id: str = ENV_ID, env_kwargs: dict[str, Any] | None = None,
                      ) -> tuple[list[Episode], dict[int, Trace]]:
     """`run_episode` for every seed at once: sub-env i of one native vector env (autoreset disabled) is
     reset with ``seeds[i]`` and flies exactly one episode; ``policy.batch`` is called once per step on
@@ -243,7 +243,7 @@ class Evaluation:
         return [asdict(e) for e in self.episodes]
 
 
-def evaluate(policy: Any, env_id: str = protocol.ENV_ID, seeds: Iterable[int] = protocol.PROTOCOL_SEEDS, *,
+def evaluate(policy: Any, env_id: str = ENV_ID, seeds: Iterable[int] = PROTOCOL_SEEDS, *,
              trace_seeds: tuple[int, ...] = (), **env_kwargs: Any) -> Evaluation:
     """Flies ``policy`` by the protocol: one episode of ``gym.make(env_id, **env_kwargs)`` per reset seed
     (default: the protocol's, 1000-1099), all at once (`evaluate_batched`), and returns the records and the
