@@ -1,11 +1,55 @@
-//! The observation's layout: its blocks (name, index range, bounds, unit, meaning) for v0 and v1.
+//! The layouts of the observation (its blocks: name, index range, bounds, unit, meaning, for v0 and v1)
+//! and of the sensors' errors: where each block lies is written here once, as a [`Block`], and the code
+//! that fills a vector indexes it through these.
 
+use std::ops::Range;
+
+#[cfg(doc)]
+use super::sensors::SENSOR_GROUPS;
 use crate::params::Error;
 
+/// Where one block of a vector lies: its first index and its length.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Block {
+    pub start: usize,
+    pub len: usize,
+}
+
+impl Block {
+    /// The block of `len` entries that follows this one.
+    pub const fn then(self, len: usize) -> Block {
+        Block { start: self.end(), len }
+    }
+
+    /// One past the block's last index.
+    pub const fn end(self) -> usize {
+        self.start + self.len
+    }
+
+    pub const fn range(self) -> Range<usize> {
+        self.start..self.end()
+    }
+}
+
+/// The observation's blocks, in order; v0 and v1 differ only in the length of the fault flags.
+pub const OBS_POSITION_ERROR: Block = Block { start: 0, len: 3 };
+pub const OBS_VELOCITY: Block = OBS_POSITION_ERROR.then(3);
+/// The rotation matrix, row-major.
+pub const OBS_ROTATION: Block = OBS_VELOCITY.then(9);
+pub const OBS_BODY_RATES: Block = OBS_ROTATION.then(3);
+pub const OBS_SIN_CONE_ANGLES: Block = OBS_BODY_RATES.then(4);
+pub const OBS_COS_CONE_ANGLES: Block = OBS_SIN_CONE_ANGLES.then(4);
+pub const OBS_CONE_RATES: Block = OBS_COS_CONE_ANGLES.then(4);
+pub const OBS_ROTOR_RATES: Block = OBS_CONE_RATES.then(4);
+/// v0: one flag, set when any rotor motor has failed.
+pub const OBS_ROTOR_FAILED_V0: Block = OBS_ROTOR_RATES.then(1);
+/// v1: one flag per arm.
+pub const OBS_ROTOR_FAILED_V1: Block = OBS_ROTOR_RATES.then(4);
+
 /// Length of the longest observation (v1's); v0's is [`OBS_LEN_V0`].
-pub const OBS_MAX: usize = 38;
+pub const OBS_MAX: usize = OBS_ROTOR_FAILED_V1.end();
 /// Length of `QuadCone-v0`'s observation.
-pub const OBS_LEN_V0: usize = 35;
+pub const OBS_LEN_V0: usize = OBS_ROTOR_FAILED_V0.end();
 /// Observation bounds of the velocity [m/s] and the body rates [rad/s] (the position bound scales with the
 /// termination distance).
 pub const VEL_BOUND: f64 = 20.0;
@@ -25,16 +69,15 @@ pub struct ObsEntry {
 
 const fn entry(
     name: &'static str,
-    start: usize,
-    len: usize,
+    block: Block,
     bounds: Option<(f32, f32)>,
     unit: &'static str,
     meaning: &'static str,
 ) -> ObsEntry {
     ObsEntry {
         name,
-        start,
-        len,
+        start: block.start,
+        len: block.len,
         bounds,
         unit,
         meaning,
@@ -42,40 +85,48 @@ const fn entry(
 }
 
 const SHARED: [ObsEntry; 6] = [
-    entry("position_error", 0, 3, None, "m", "position − target (world, Z up)"),
+    entry(
+        "position_error",
+        OBS_POSITION_ERROR,
+        None,
+        "m",
+        "position − target (world, Z up)",
+    ),
     entry(
         "velocity",
-        3,
-        3,
+        OBS_VELOCITY,
         Some((-VEL_BOUND as f32, VEL_BOUND as f32)),
         "m/s",
         "velocity (world)",
     ),
     entry(
         "rotation",
-        6,
-        9,
+        OBS_ROTATION,
         Some((-1.0, 1.0)),
         "-",
         "rotation matrix body→world, row-major",
     ),
     entry(
         "body_rates",
-        15,
-        3,
+        OBS_BODY_RATES,
         Some((-RATE_BOUND as f32, RATE_BOUND as f32)),
         "rad/s",
         "body rates p, q, r",
     ),
     entry(
         "sin_cone_angles",
-        18,
-        4,
+        OBS_SIN_CONE_ANGLES,
         Some((-1.0, 1.0)),
         "-",
         "sin θ_1..4 (cone angles)",
     ),
-    entry("cos_cone_angles", 22, 4, Some((-1.0, 1.0)), "-", "cos θ_1..4"),
+    entry(
+        "cos_cone_angles",
+        OBS_COS_CONE_ANGLES,
+        Some((-1.0, 1.0)),
+        "-",
+        "cos θ_1..4",
+    ),
 ];
 
 /// `QuadCone-v0`'s observation.
@@ -88,24 +139,21 @@ pub const LAYOUT_V0: [ObsEntry; 9] = [
     SHARED[5],
     entry(
         "cone_rates",
-        26,
-        4,
+        OBS_CONE_RATES,
         Some((-1.0, 1.0)),
         "-",
         "applied cone rates / θ̇_max",
     ),
     entry(
         "rotor_rates",
-        30,
-        4,
+        OBS_ROTOR_RATES,
         Some((0.0, 1.0)),
         "-",
         "applied rotor rates / ϖ_max",
     ),
     entry(
         "rotor_failed",
-        34,
-        1,
+        OBS_ROTOR_FAILED_V0,
         Some((0.0, 1.0)),
         "-",
         "rotor motors failed (1) or healthy (0)",
@@ -123,29 +171,48 @@ pub const LAYOUT_V1: [ObsEntry; 9] = [
     SHARED[5],
     entry(
         "cone_rates",
-        26,
-        4,
+        OBS_CONE_RATES,
         Some((-1.0, 1.0)),
         "-",
         "measured cone-motor rates / θ̇_max",
     ),
     entry(
         "rotor_rates",
-        30,
-        4,
+        OBS_ROTOR_RATES,
         Some((0.0, 1.0)),
         "-",
         "measured rotor-motor rates / ϖ_max",
     ),
     entry(
         "rotor_failed",
-        34,
-        4,
+        OBS_ROTOR_FAILED_V1,
         Some((0.0, 1.0)),
         "-",
         "rotor motor of arm 1..4 failed (1) or working (0)",
     ),
 ];
+
+/// The sensors' error vector (the episode's bias plus the step's noise, one entry per measured component),
+/// by group in the order of [`SENSOR_GROUPS`]; the attitude's error is a small rotation about the
+/// body axes.
+pub const SENSED_POSITION: Block = Block { start: 0, len: 3 };
+pub const SENSED_VELOCITY: Block = SENSED_POSITION.then(3);
+pub const SENSED_ATTITUDE: Block = SENSED_VELOCITY.then(3);
+pub const SENSED_BODY_RATES: Block = SENSED_ATTITUDE.then(3);
+pub const SENSED_CONE_ANGLES: Block = SENSED_BODY_RATES.then(4);
+/// The motor rates in input order: θ̇_1..4 then ϖ_1..4.
+pub const SENSED_MOTOR_RATES: Block = SENSED_CONE_ANGLES.then(8);
+/// The groups' blocks, in the order of [`SENSOR_GROUPS`].
+pub const SENSED_GROUPS: [Block; 6] = [
+    SENSED_POSITION,
+    SENSED_VELOCITY,
+    SENSED_ATTITUDE,
+    SENSED_BODY_RATES,
+    SENSED_CONE_ANGLES,
+    SENSED_MOTOR_RATES,
+];
+/// Number of measured components in all.
+pub const N_SENSED: usize = SENSED_MOTOR_RATES.end();
 
 /// Which observation a task gives.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -6,7 +6,10 @@ use nalgebra::Vector3;
 use crate::model::{attitude, is_finite, Inputs, State, CONE_ANGLE, CONE_RATE, POS, RATES, ROTOR_RATE, VEL};
 
 use super::config::EnvConfig;
-use super::layout::{ObservationLayout, OBS_MAX};
+use super::layout::{
+    ObservationLayout, OBS_BODY_RATES, OBS_CONE_RATES, OBS_COS_CONE_ANGLES, OBS_MAX, OBS_POSITION_ERROR, OBS_ROTATION,
+    OBS_ROTOR_FAILED_V0, OBS_ROTOR_FAILED_V1, OBS_ROTOR_RATES, OBS_SIN_CONE_ANGLES, OBS_VELOCITY,
+};
 use super::sensors::Sensed;
 
 /// Number of reward terms (see [`REWARD_TERMS`]).
@@ -65,30 +68,30 @@ pub fn observe(cfg: &EnvConfig, sensed: &Sensed, failed: [bool; 4]) -> [f32; OBS
     let y = &sensed.state;
     let mut o = [0f64; OBS_MAX];
     for k in 0..3 {
-        o[k] = y[POS + k] - cfg.target[k];
-        o[3 + k] = y[VEL + k];
-        o[15 + k] = y[RATES + k];
+        o[OBS_POSITION_ERROR.start + k] = y[POS + k] - cfg.target[k];
+        o[OBS_VELOCITY.start + k] = y[VEL + k];
+        o[OBS_BODY_RATES.start + k] = y[RATES + k];
     }
     let r = sensed.rotation;
     for i in 0..3 {
         for j in 0..3 {
-            o[6 + 3 * i + j] = r[(i, j)];
+            o[OBS_ROTATION.start + 3 * i + j] = r[(i, j)];
         }
     }
     let v1 = cfg.observation == ObservationLayout::V1;
     for k in 0..4 {
         let (s, c) = y[CONE_ANGLE + k].sin_cos();
-        o[18 + k] = s;
-        o[22 + k] = c;
-        o[26 + k] = sensed.motor[k] / p.cone_rate_max;
-        o[30 + k] = sensed.motor[4 + k] / p.rotor_rate_max;
+        o[OBS_SIN_CONE_ANGLES.start + k] = s;
+        o[OBS_COS_CONE_ANGLES.start + k] = c;
+        o[OBS_CONE_RATES.start + k] = sensed.motor[k] / p.cone_rate_max;
+        o[OBS_ROTOR_RATES.start + k] = sensed.motor[4 + k] / p.rotor_rate_max;
     }
     if v1 {
         for k in 0..4 {
-            o[34 + k] = if failed[k] { 1.0 } else { 0.0 };
+            o[OBS_ROTOR_FAILED_V1.start + k] = if failed[k] { 1.0 } else { 0.0 };
         }
     } else {
-        o[34] = if failed.iter().any(|f| *f) { 1.0 } else { 0.0 };
+        o[OBS_ROTOR_FAILED_V0.start] = if failed.iter().any(|f| *f) { 1.0 } else { 0.0 };
     }
     let (lo, hi) = cfg.observation_bounds();
     let mut out = [0f32; OBS_MAX];

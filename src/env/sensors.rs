@@ -10,6 +10,12 @@ use rand_distr::StandardNormal;
 use crate::model::{attitude, Inputs, State, CONE_ANGLE, POS, RATES, VEL};
 use crate::params::Error;
 
+pub use super::layout::N_SENSED;
+use super::layout::{
+    SENSED_ATTITUDE, SENSED_BODY_RATES, SENSED_CONE_ANGLES, SENSED_GROUPS, SENSED_MOTOR_RATES, SENSED_POSITION,
+    SENSED_VELOCITY,
+};
+
 /// The sensor groups, in the order of [`Sensors::noise`] and [`Sensors::bias`].
 pub const SENSOR_GROUPS: [&str; 6] = [
     "position",
@@ -23,14 +29,9 @@ pub const SENSOR_GROUPS: [&str; 6] = [
 /// Units of the groups' standard deviations.
 pub const SENSOR_UNITS: [&str; 6] = ["m", "m/s", "rad", "rad/s", "rad", "rad/s"];
 
-/// Number of measured components per group (attitude: a small rotation about the body axes).
-const SIZES: [usize; 6] = [3, 3, 3, 3, 4, 8];
-const OFFSETS: [usize; 6] = [0, 3, 6, 9, 12, 16];
 /// Largest standard deviation of a group's noise or bias, in its unit: far beyond any sensor's, and
 /// small enough that no sample overflows (an attitude error of 1e300 rad has no finite rotation).
 pub const MAX_STD: f64 = 1e6;
-/// Number of measured components in all.
-pub const N_SENSED: usize = 24;
 
 /// Standard deviations of the noise (fresh every control step) and of the bias (drawn once per
 /// episode), per group of [`SENSOR_GROUPS`] (default: all zero, exact sensing).
@@ -75,7 +76,7 @@ impl Sensors {
         let mut b = [0.0; N_SENSED];
         for g in 0..6 {
             if self.bias[g] > 0.0 {
-                for v in &mut b[OFFSETS[g]..OFFSETS[g] + SIZES[g]] {
+                for v in &mut b[SENSED_GROUPS[g].range()] {
                     *v = self.bias[g] * rng.sample::<f64, _>(StandardNormal);
                 }
             }
@@ -102,27 +103,28 @@ impl Sensors {
         let mut e = *bias;
         for g in 0..6 {
             if self.noise[g] > 0.0 {
-                for v in &mut e[OFFSETS[g]..OFFSETS[g] + SIZES[g]] {
+                for v in &mut e[SENSED_GROUPS[g].range()] {
                     *v += self.noise[g] * rng.sample::<f64, _>(StandardNormal);
                 }
             }
         }
         for k in 0..3 {
-            out.state[POS + k] += e[k];
-            out.state[VEL + k] += e[3 + k];
-            out.state[RATES + k] += e[9 + k];
+            out.state[POS + k] += e[SENSED_POSITION.start + k];
+            out.state[VEL + k] += e[SENSED_VELOCITY.start + k];
+            out.state[RATES + k] += e[SENSED_BODY_RATES.start + k];
         }
-        let tilt = Vector3::new(e[6], e[7], e[8]);
+        let a = SENSED_ATTITUDE.start;
+        let tilt = Vector3::new(e[a], e[a + 1], e[a + 2]);
         out.rotation = if tilt != Vector3::zeros() {
             (q * UnitQuaternion::from_scaled_axis(tilt)).to_rotation_matrix()
         } else {
             q.to_rotation_matrix()
         };
-        for k in 0..4 {
-            out.state[CONE_ANGLE + k] += e[12 + k];
+        for k in 0..SENSED_CONE_ANGLES.len {
+            out.state[CONE_ANGLE + k] += e[SENSED_CONE_ANGLES.start + k];
         }
-        for k in 0..8 {
-            out.motor[k] += e[16 + k];
+        for k in 0..SENSED_MOTOR_RATES.len {
+            out.motor[k] += e[SENSED_MOTOR_RATES.start + k];
         }
         out
     }
