@@ -16,7 +16,7 @@ check src/env/config.rs '"gusts" => self.disturbances.gusts = int_in(name, v, 0,
 check src/env/config.rs 'cone_motor_tau == self' 'cone_motor_tau != self' keywords
 check src/env/disturbances.rs 'r \* a.cos()' 'r + a.cos()' keywords
 check src/env/disturbances.rs '(t - g.onset)' '(t + g.onset)' keywords
-check src/model.rs '(ra - rt)' '(ra + rt)' physics
+check src/model/dynamics.rs '(ra - rt)' '(ra + rt)' physics
 # Survivors of the round-robin sample `--file 'src/env/*.rs' --shard 3/30` (docs/robustness.md).
 check src/env/config.rs '"stuck_cones" => self.faults.stuck_cones = arms(name, v)?,' '' keywords
 check src/env/config.rs '"target" => list(\&self.target),' '' keywords
