@@ -54,9 +54,6 @@ Example::
         --model rotor_loss=runs/quickstart/model/checkpoints/ppo_rotor_loss_229376_steps.zip
 """
 
-# The library is quadcone_gym.evaluation; the names beside main are those that tests loading this script as a
-# module (tests/scripts.py) still reach.
-from quadcone_gym.evaluation import PPOPolicy, run_episode, vecnormalize_path, zero_policy  # noqa: F401
 from quadcone_gym.evaluation.cli import main
 
 if __name__ == "__main__":
