@@ -5,23 +5,15 @@ published numbers stay reproducible."""
 from __future__ import annotations
 
 import base64
-import importlib.util
 import json
 from pathlib import Path
-from types import ModuleType
 
 import numpy as np
 import pytest
 
+from fixtures import record_v0
+
 FIXTURES = Path(__file__).resolve().parent / "fixtures"
-
-
-def recorder() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("record_v0", FIXTURES / "record_v0.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 @pytest.fixture(scope="module")
@@ -31,15 +23,14 @@ def recorded() -> dict:
 
 @pytest.fixture(scope="module")
 def fresh() -> dict:
-    return recorder().record()
+    return record_v0.record()
 
 
 def test_v0_reproduces_its_recorded_trajectories_bitwise(recorded: dict, fresh: dict) -> None:
-    rec = recorder()
     assert sorted(fresh) == sorted(recorded)
     differing = []
     for key, entry in recorded.items():
-        now = rec.digest(fresh[key])
+        now = record_v0.digest(fresh[key])
         if now != {k: entry[k] for k in ("dtype", "shape", "sha256")}:
             where = ""
             if "base64" in entry:
