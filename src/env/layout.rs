@@ -4,8 +4,6 @@
 
 use std::ops::Range;
 
-#[cfg(doc)]
-use super::sensors::SENSOR_GROUPS;
 use crate::params::Error;
 
 /// Where one block of a vector lies: its first index and its length.
@@ -193,8 +191,8 @@ pub const LAYOUT_V1: [ObsEntry; 9] = [
 ];
 
 /// The sensors' error vector (the episode's bias plus the step's noise, one entry per measured component),
-/// by group in the order of [`SENSOR_GROUPS`]; the attitude's error is a small rotation about the
-/// body axes.
+/// by group in the order of [`SENSOR_GROUPS`](super::sensors::SENSOR_GROUPS); the attitude's error is a small
+/// rotation about the body axes.
 pub const SENSED_POSITION: Block = Block { start: 0, len: 3 };
 pub const SENSED_VELOCITY: Block = SENSED_POSITION.then(3);
 pub const SENSED_ATTITUDE: Block = SENSED_VELOCITY.then(3);
@@ -202,7 +200,7 @@ pub const SENSED_BODY_RATES: Block = SENSED_ATTITUDE.then(3);
 pub const SENSED_CONE_ANGLES: Block = SENSED_BODY_RATES.then(4);
 /// The motor rates in input order: θ̇_1..4 then ϖ_1..4.
 pub const SENSED_MOTOR_RATES: Block = SENSED_CONE_ANGLES.then(8);
-/// The groups' blocks, in the order of [`SENSOR_GROUPS`].
+/// The groups' blocks, in the order of [`SENSOR_GROUPS`](super::sensors::SENSOR_GROUPS).
 pub const SENSED_GROUPS: [Block; 6] = [
     SENSED_POSITION,
     SENSED_VELOCITY,
