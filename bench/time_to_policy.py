@@ -14,7 +14,7 @@ the vector env's step). Writes ``bench/time_to_policy.json`` and ``bench/time_to
 and, with ``--readme``, refills the README block that quotes the Markdown.
 """
 
-from quadcone_gym.evaluation.time_to_policy import main
+from quadcone_gym.training.time_to_policy import main
 
 if __name__ == "__main__":
     raise SystemExit(main(doc=__doc__))

@@ -22,7 +22,7 @@ from .envs.quadcone import (
     open_loop_actions,
 )
 from .envs.vector import MAX_ENVS
-from .training.seeds import curriculum_seed
+from .protocol import curriculum_seed
 
 __all__ = ["ActionRatePenalty", "Curriculum", "QuadConeSB3VecEnv"]
 
@@ -211,7 +211,7 @@ class Curriculum(BaseCallback):
     ``env_kwargs`` over those in use (``reconfigure``: over the YAML's, then over the earlier phases'), and
     every sub-env is reset. The episodes in flight are cut there; the rollout that ended before has already
     bootstrapped them from their value estimates. The sub-envs are then reseeded with
-    ``1_000_000 * (phase + 1) + seed`` (the model's seed, or 0; `quadcone_gym.training.seeds.curriculum_seed`),
+    ``1_000_000 * (phase + 1) + seed`` (the model's seed, or 0; `quadcone_gym.protocol.curriculum_seed`),
     i.e. away from the evaluation seeds, so that a run stays reproducible. A resumed run past N applies the
     phases it has passed at its first rollout.
 

@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from quadcone_gym import evaluation
-from quadcone_gym.evaluation import CallablePolicy, Evaluation, Policy, evaluate, protocol
+from quadcone_gym import evaluation, protocol
+from quadcone_gym.evaluation import CallablePolicy, Evaluation, Policy, evaluate
 
 ROOT = Path(__file__).resolve().parents[1]
 MODEL = ROOT / "models" / "rotor_loss" / "model.zip"

@@ -91,7 +91,7 @@ def test_env_runner_episodes_are_the_single_env_episodes_of_distinct_training_se
         episodes = runner.sample(num_timesteps=200 * n, explore=True)
     finally:
         runner.stop()
-    seeds = [2**20 + seed * n + i for i in range(n)]  # quadcone_gym.training.seeds.runner_seeds
+    seeds = [2**20 + seed * n + i for i in range(n)]  # quadcone_gym.protocol.runner_seeds
     assert not set(seeds) & set(range(1000, 1100))
     replayed = set()
     ends = set()

@@ -20,8 +20,14 @@ import torch  # noqa: F401
 
 from quadcone_gym.evaluation import PPOPolicy, evaluate_mode, open_loop_policy, report, run_episode, zero_policy
 from quadcone_gym.evaluation.cli import DEFAULT_TEMPLATE
-from quadcone_gym.evaluation.protocol import overlaps_protocol, protocol_seeds
-from quadcone_gym.training.seeds import check_seed_range, curriculum_seed, runner_seeds, segment_seed
+from quadcone_gym.protocol import (
+    check_seed_range,
+    curriculum_seed,
+    overlaps_protocol,
+    protocol_seeds,
+    runner_seeds,
+    segment_seed,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs" / "results" / "results.json"

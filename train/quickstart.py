@@ -20,7 +20,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from quadcone_gym.evaluation.protocol import seed_span
+from quadcone_gym.protocol import seed_span
 from quadcone_gym.training.hyperparams import load_hyperparams
 
 HERE = Path(__file__).resolve().parent

@@ -9,7 +9,7 @@ through the env creator registered here (`make_native_vector_env`), with Gymnasi
 autoreset, the mode RLlib's ``SingleAgentEnvRunner`` expects: the step after an episode ends returns the
 sub-env's first observation of its next episode, its action ignored, and RLlib starts a new episode there.
 The creator also gives every sub-env of every runner its own training reset seed (`TrainingSeeds`,
-`quadcone_gym.training.seeds`), never one of the evaluation seeds 1000-1099.
+`quadcone_gym.protocol`), never one of the evaluation seeds 1000-1099.
 
 The RLModule is RLlib's default PPO module (separate MLPs for the policy and the value function, a diagonal
 Gaussian policy). No observation filter or other connector changes the observations, so the module sees the

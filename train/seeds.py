@@ -15,7 +15,7 @@ Example::
     python train/seeds.py --seeds 0 100 200 --doc docs/robust_policy.md
 """
 
-from quadcone_gym.evaluation.reliability import main
+from quadcone_gym.training.reliability import main
 
 if __name__ == "__main__":
     raise SystemExit(main(doc=__doc__))

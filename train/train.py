@@ -39,7 +39,7 @@ a ``--run-dir`` with checkpoints or an evaluation log) is refused with one line 
 ``--resume`` continues it, ``--overwrite`` deletes its files and starts anew. Every bad argument or file is one
 line with exit status 2 (``quadcone_gym._cli``).
 TensorBoard logs go under ``--tensorboard-log``. Training and periodic-evaluation seeds must avoid
-1000-1099, the reset seeds of the reported evaluation (`quadcone_gym.training.seeds`).
+1000-1099, the reset seeds of the reported evaluation (`quadcone_gym.protocol`).
 
 Interruption: SIGINT (Ctrl-C) or SIGTERM stops training at the next environment step, saves the state
 after the last completed update (weights, statistics and step count; the steps collected since are

@@ -17,7 +17,8 @@ protocol), a plain callable obs -> action, or a policy file; the adapters (`poli
 stable-baselines3 model with its statistics), `OnnxPolicy` (a ``train/export.py`` file), `OpenLoopPolicy`,
 `ZeroPolicy`, `CallablePolicy`.
 
-The modules: `protocol` (the seeds and the success rule, each once), `policies`, `runner` (also the
+The protocol's seeds and success rule are `quadcone_gym.protocol`'s (each once), handed on here. The modules:
+`policies`, `runner` (also the
 mode-based `evaluate_mode` and `evaluate_batched` of ``train/evaluate.py``), `report` (tables, plots, the
 README refill), `suite` (the robustness suite), `cli` (``train/evaluate.py``), `video` (``train/record.py``).
 Importing it needs neither torch, stable-baselines3, onnxruntime nor matplotlib: the adapters and plots that
@@ -26,6 +27,19 @@ use them import them when they run.
 
 from __future__ import annotations
 
+from ..protocol import (
+    ENV_ID,
+    FIRST_DEVELOPMENT_SEED,
+    FIRST_SEED,
+    N_EPISODES,
+    PROTOCOL_SEEDS,
+    SUCCESS_DISTANCE,
+    development_seeds,
+    is_success,
+    overlaps_protocol,
+    protocol_seeds,
+    seed_span,
+)
 from .policies import (
     CallablePolicy,
     OnnxPolicy,
@@ -39,19 +53,6 @@ from .policies import (
     rowwise_linear,
     vecnormalize_path,
     zero_policy,
-)
-from .protocol import (
-    ENV_ID,
-    FIRST_DEVELOPMENT_SEED,
-    FIRST_SEED,
-    N_EPISODES,
-    PROTOCOL_SEEDS,
-    SUCCESS_DISTANCE,
-    development_seeds,
-    is_success,
-    overlaps_protocol,
-    protocol_seeds,
-    seed_span,
 )
 from .runner import (
     COS_TILT_INDEX,

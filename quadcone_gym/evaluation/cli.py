@@ -16,8 +16,8 @@ from typing import Any
 from quadcone_gym import artifacts, scenarios
 from quadcone_gym._cli import ArgumentParser, file_error, input_file, output_dir, output_file
 
+from ..protocol import ENV_ID, FIRST_SEED, N_EPISODES, SUCCESS_DISTANCE, protocol_seeds, seed_span
 from .policies import Policy, PPOPolicy, open_loop_policy, zero_policy
-from .protocol import ENV_ID, FIRST_SEED, N_EPISODES, SUCCESS_DISTANCE, protocol_seeds, seed_span
 from .report import (
     CONTROLLERS,
     MODES,

@@ -16,7 +16,7 @@ import numpy as np
 
 from quadcone_gym import _core, artifacts
 
-from .protocol import N_EPISODES, SUCCESS_DISTANCE
+from ..protocol import N_EPISODES, SUCCESS_DISTANCE
 from .runner import Trace
 
 MODES = tuple(_core.MODES)

@@ -29,8 +29,8 @@ import quadcone_gym  # noqa: F401  (registers the envs)
 from quadcone_gym import _core, observation_index
 from quadcone_gym._cli import spec_kwargs
 
+from ..protocol import ENV_ID, PROTOCOL_SEEDS, is_success
 from .policies import Policy, as_policy, load_policy
-from .protocol import ENV_ID, PROTOCOL_SEEDS, is_success
 
 __all__ = ["COS_TILT_INDEX", "Episode", "Evaluation", "Trace", "evaluate", "evaluate_batched", "evaluate_mode",
            "run_episode", "summarize", "tilt_deg"]

@@ -19,8 +19,8 @@ import numpy as np
 from quadcone_gym import artifacts, scenarios
 from quadcone_gym._cli import file_error
 
+from ..protocol import FIRST_SEED, N_EPISODES, SUCCESS_DISTANCE, overlaps_protocol, seed_span
 from .policies import Policy, PPOPolicy, open_loop_policy
-from .protocol import FIRST_SEED, N_EPISODES, SUCCESS_DISTANCE, overlaps_protocol, seed_span
 from .report import display_path, refill, save_png, training_record
 from .runner import Episode, evaluate_batched, summarize
 

@@ -30,8 +30,8 @@ from quadcone_gym._cli import (
 )
 from quadcone_gym.render import annotate
 
+from ..protocol import FIRST_SEED, is_success
 from .policies import PPOPolicy, open_loop_policy, zero_policy
-from .protocol import FIRST_SEED, is_success
 from .report import CONTROLLERS, MODES
 
 #: The source tree (the default policies are under its models/).

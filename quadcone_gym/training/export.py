@@ -36,7 +36,7 @@ from .._cli import (
     parse_env_kwargs,
     spec_kwargs,
 )
-from ..evaluation.protocol import protocol_seeds
+from ..protocol import protocol_seeds
 
 #: The help's description: the first paragraph of ``train/export.py``'s docstring.
 DESCRIPTION = ("Export a trained PPO policy to ONNX, for inference without Python's training stack (on a flight "

@@ -28,6 +28,7 @@ import quadcone_gym
 
 from .. import _core, artifacts
 from .._cli import ArgumentParser, env_kwargs_error, file_error, output_dir, parse_env_kwargs
+from ..protocol import check_seed_range, segment_seed
 from .hyperparams import (
     ENV_IDS,
     hyperparams_record,
@@ -39,7 +40,6 @@ from .hyperparams import (
 )
 from .ppo import RolloutEvalCallback, RunSaver, SaveBestCallback, env_settings, make_vec_env, train_and_save
 from .records import RunRecord, default_run_dir, existing_run, run_files
-from .seeds import check_seed_range, segment_seed
 
 __all__ = ["RESUME_OPTIONS", "TRAIN_DIR", "build_parser", "main", "resume_arguments"]
 

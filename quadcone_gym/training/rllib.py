@@ -28,8 +28,8 @@ import quadcone_gym
 
 from .. import _cli as cli
 from .. import _core, artifacts
+from ..protocol import runner_seeds
 from .hyperparams import read_yaml
-from .seeds import runner_seeds
 
 ENV_IDS = ("QuadCone-v0", "QuadCone-v1")
 MODES = tuple(_core.MODES)
@@ -133,7 +133,7 @@ def check_env_kwargs(env_id: str, env_kwargs: dict[str, Any]) -> None:
 class TrainingSeeds(VectorWrapper):
     """Maps RLlib's reset seed of an env runner onto distinct training seeds for its sub-envs:
     ``reset(seed=s)`` resets sub-env i with ``RLLIB_SEED_BASE + s * num_envs + i``
-    (`quadcone_gym.training.seeds.runner_seeds`). RLlib resets every runner's vector env with one int
+    (`quadcone_gym.protocol.runner_seeds`). RLlib resets every runner's vector env with one int
     (``--seed`` + runner index), which Gymnasium would spread as ``s + i``, so that runner w's sub-env i + 1
     and runner w + 1's sub-env i would fly the same starts."""
 

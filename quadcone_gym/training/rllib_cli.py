@@ -16,8 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from .. import _cli as cli
-from ..evaluation.protocol import FIRST_SEED, N_EPISODES
-from ..training.seeds import RLLIB_SEED_BASE
+from ..protocol import FIRST_SEED, N_EPISODES, RLLIB_SEED_BASE
 from .rllib import (
     DEFAULT_HYPERPARAMS,
     DEFAULT_MODES,

@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..evaluation import evaluate_batched, summarize
-from ..evaluation.protocol import FIRST_SEED
+from ..protocol import FIRST_SEED
 from .rllib import MODULE_SUBDIR, RECORD_TRAINER, UsageError
 
 

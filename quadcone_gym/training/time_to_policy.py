@@ -16,14 +16,12 @@ import time
 from pathlib import Path
 from typing import Any
 
-from quadcone_gym import _core
-from quadcone_gym.training.hyperparams import load_hyperparams, ppo_arguments
-from quadcone_gym.training.seeds import check_seed_range
-
-from .policies import PPOPolicy
-from .protocol import protocol_seeds, seed_span
-from .report import refill
-from .runner import evaluate_mode
+from .. import _core
+from ..evaluation.policies import PPOPolicy
+from ..evaluation.report import refill
+from ..evaluation.runner import evaluate_mode
+from ..protocol import check_seed_range, protocol_seeds, seed_span
+from .hyperparams import load_hyperparams, ppo_arguments
 
 #: The source tree (the default hyperparameters and output are in it).
 ROOT = Path(__file__).resolve().parents[2]

@@ -1,5 +1,8 @@
-"""The one rule that keeps training off the protocol's seeds (`quadcone_gym.evaluation.protocol`): a training
-run never resets an env with one of the reported evaluation's seeds, 1000-1099.
+"""The evaluation protocol (docs/EVALUATION.md), each fact once: the reset seeds of every reported number,
+the development seeds, the success rule, and the rule that keeps training off the reported seeds. Everything
+that evaluates, trains or reports imports them from here (`quadcone_gym.evaluation` hands them on).
+
+Training seeds: a training run never resets an env with one of the reported evaluation's seeds, 1000-1099.
 
 - A range a user gives (``train.py --seed S``: sub-env i resets with S + i; the periodic evaluation's
   ``--eval-seed``) is refused when it meets them (`check_seed_range`).
@@ -13,11 +16,46 @@ The values are those the committed models were trained with: a change here chang
 
 from __future__ import annotations
 
-from ..evaluation.protocol import PROTOCOL_SEEDS, overlaps_protocol
+#: The env of the hover rows (the robustness suite and the tasks name theirs).
+ENV_ID = "QuadCone-v0"
+#: Reported numbers use the reset seeds FIRST_SEED, FIRST_SEED + 1, ... (N_EPISODES of them): 1000-1099.
+FIRST_SEED = 1000
+N_EPISODES = 100
+PROTOCOL_SEEDS = range(FIRST_SEED, FIRST_SEED + N_EPISODES)
+#: Seeds for choosing anything (configurations, checkpoints, learning curves): FIRST_DEVELOPMENT_SEED and up.
+FIRST_DEVELOPMENT_SEED = 20_000
+#: An episode succeeds when it survives to the time limit and its distance to the target, at the reset and
+#: after every step, never exceeds this (m).
+SUCCESS_DISTANCE = 0.5
 
-__all__ = ["CURRICULUM_SEED_BLOCK", "RLLIB_SEED_BASE", "check_seed_range", "curriculum_seed", "runner_seeds",
-           "segment_seed"]
 
+def protocol_seeds(n: int = N_EPISODES) -> list[int]:
+    """The first ``n`` protocol seeds (1000, 1001, ...)."""
+    return list(range(FIRST_SEED, FIRST_SEED + n))
+
+
+def development_seeds(n: int, first: int = FIRST_DEVELOPMENT_SEED) -> list[int]:
+    """``n`` development seeds from ``first`` (20000 and up by default)."""
+    return list(range(first, first + n))
+
+
+def overlaps_protocol(first: int, count: int = 1) -> bool:
+    """Whether the seeds ``first .. first + count - 1`` meet the protocol seeds 1000-1099."""
+    return count > 0 and first <= PROTOCOL_SEEDS[-1] and first + count - 1 >= PROTOCOL_SEEDS[0]
+
+
+def seed_span(first: int = FIRST_SEED, n: int = N_EPISODES) -> str:
+    """The seeds ``first .. first + n - 1`` as the docs write them ("1000-1099")."""
+    return f"{first}-{first + n - 1}"
+
+
+def is_success(survived: bool, max_distance: float) -> bool:
+    """The success rule: survived to the time limit, and never farther than `SUCCESS_DISTANCE` from the
+    target (``max_distance``: the largest distance at the reset and after every step)."""
+    return bool(survived) and float(max_distance) <= SUCCESS_DISTANCE
+
+
+# --- training seeds: never the protocol's ------------------------------------------------------------------
 #: A curriculum phase k (0, 1, ...) reseeds the training env with ``CURRICULUM_SEED_BLOCK * (k + 1) + seed``.
 CURRICULUM_SEED_BLOCK = 1_000_000
 #: RLlib's env runner reset with seed s resets its sub-env i with ``RLLIB_SEED_BASE + s * N + i`` (N sub-envs).

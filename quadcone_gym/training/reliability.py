@@ -16,11 +16,10 @@ from typing import Any
 
 import numpy as np
 
-from quadcone_gym import artifacts
-from quadcone_gym.training import finished_run
-
-from .protocol import N_EPISODES, seed_span
-from .report import refill
+from .. import artifacts
+from ..evaluation.report import refill
+from ..protocol import N_EPISODES, seed_span
+from .records import finished_run
 
 #: The source tree and its scripts (train/train.py trains a seed, train/evaluate.py measures it).
 ROOT = Path(__file__).resolve().parents[2]
