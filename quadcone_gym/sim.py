@@ -17,36 +17,26 @@ from ._validate import as_real_array
 
 __all__ = ["STATE_FIELDS", "QuadConeBatchSim", "QuadConeSim"]
 
-#: State fields, their offsets and lengths in the packed 25-vector of `_core`.
-STATE_FIELDS: dict[str, tuple[int, int]] = {
-    "position": (0, 3),
-    "velocity": (3, 3),
-    "quaternion": (6, 4),
-    "body_rates": (10, 3),
-    "cone_angles": (13, 4),
-    "cone_rates": (17, 4),
-    "rotor_rates": (21, 4),
-}
+#: State fields, their offsets and lengths in the packed 25-vector of `_core` (the state layout of
+#: src/model.rs).
+STATE_FIELDS: dict[str, tuple[int, int]] = dict(_core.STATE_FIELDS)
 
 
 class QuadConeBatchSim:
     """N quad-cone-rotors with shared parameters, stepped together in one Rust call.
 
-    Keyword arguments override the parameters of Fig. 9 (see ``quadcone_gym.default_params()``):
-    ``phi`` (cone angle, [0, π/4)), ``dt`` (physics step, s), ``motor_tau`` (both motor time
-    constants, s; 0 = ideal motors), ``cone_motor_tau``, ``rotor_motor_tau``, ``mass``, ``k_f``, ...
+    Keyword arguments override the parameters of Fig. 9 (see ``quadcone_gym.default_params()``); ``None``
+    keeps a default, and ``motor_tau`` sets both motor time constants (the specific ones override it):
+
+    {physics_table}
     """
 
-    def __init__(self, num_vehicles: int = 1, *, num_threads: int = 1, motor_tau: float | None = None,
-                 **params: Any) -> None:
+    def __init__(self, num_vehicles: int = 1, *, num_threads: int = 1, **params: Any) -> None:
         for name, value in (("num_vehicles", num_vehicles), ("num_threads", num_threads)):
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
                 raise TypeError(f"{name} must be an int, got {value!r}")
             if value < 1:
                 raise ValueError(f"{name} = {value} is invalid: must be >= 1")
-        if motor_tau is not None:
-            params.setdefault("cone_motor_tau", motor_tau)
-            params.setdefault("rotor_motor_tau", motor_tau)
         self._sim = _core.Simulator(int(num_vehicles), int(num_threads), **params)
         self._n = int(num_vehicles)
 
@@ -128,8 +118,8 @@ class QuadConeSim:
     >>> sim.step([0, 0, 0, 0], hover_inputs()[4:], n=1000)
     """
 
-    def __init__(self, *, motor_tau: float | None = None, **params: Any) -> None:
-        self._batch = QuadConeBatchSim(1, motor_tau=motor_tau, **params)
+    def __init__(self, **params: Any) -> None:
+        self._batch = QuadConeBatchSim(1, **params)
 
     @property
     def params(self) -> dict[str, Any]:
@@ -164,3 +154,14 @@ class QuadConeSim:
         out: dict[str, Any] = {k: v[0] for k, v in self._batch.state().items()}
         out["time"] = float(out["time"])
         return out
+
+
+def _physics_table() -> str:
+    """The physics keywords with their unit and meaning (from the Rust declaration, `_core.KEYWORDS`)."""
+    lines = ["| argument | unit | meaning |", "|---|---|---|"]
+    lines += [f"| `{k['name']}` | {k['unit']} | {k['meaning']} |" for k in _core.KEYWORDS if k["physics"]]
+    return "\n".join("    " + line for line in lines).lstrip()
+
+
+if QuadConeBatchSim.__doc__:
+    QuadConeBatchSim.__doc__ = QuadConeBatchSim.__doc__.replace("{physics_table}", _physics_table())

@@ -4,7 +4,7 @@
 
 use std::f64::consts::PI;
 
-use quadcone_gym::env::config::{EnvConfig, MAX_SUBSTEPS};
+use quadcone_gym::env::config::{physics_from_keywords, EnvConfig, KEYWORDS, MAX_SUBSTEPS};
 use quadcone_gym::env::disturbances::{Disturbances, MAX_GUSTS};
 use quadcone_gym::env::faults::FailedRotors;
 use quadcone_gym::env::{EnvCore, Mode, Value};
@@ -492,5 +492,79 @@ fn a_sensor_bias_is_added_to_each_measured_quantity() {
     }
     for k in 0..8 {
         assert!((out.motor[k] - motor[k] - bias[16 + k]).abs() < 1e-12);
+    }
+}
+
+/// Values of the kind of `v` to try for a keyword: `v` scaled, `v` flipped, an arm list.
+fn others(v: &Value) -> Vec<Value> {
+    let scaled = |s: f64| match v {
+        Value::Float(x) if *x != 0.0 => Value::Float(x * s),
+        Value::Float(_) => Value::Float(0.01 * s),
+        Value::Int(i) => Value::Int(i + 1),
+        Value::Bool(b) => Value::Bool(!b),
+        Value::List(items) => Value::List(
+            items
+                .iter()
+                .map(|x| match x {
+                    Value::Float(x) => Value::Float(x * s),
+                    other => other.clone(),
+                })
+                .collect(),
+        ),
+        other => other.clone(),
+    };
+    vec![scaled(0.9), scaled(1.1), Value::List(vec![Value::Int(1)])]
+}
+
+#[test]
+fn every_declared_keyword_sets_the_field_that_get_reads_back() {
+    let presets = [("v0", EnvConfig::default()), ("v1", EnvConfig::v1())].map(|(n, c)| (n, c.validated().unwrap()));
+    for k in KEYWORDS.iter().filter(|k| k.name != "preset") {
+        // A value the keyword accepts on a preset, other than the preset's own: the other preset's, or one
+        // of the same kind.
+        let found = presets.iter().find_map(|(name, base)| {
+            let now = base.get(k.name).expect("declared keywords read back");
+            let other = presets.iter().find(|p| p.0 != *name).unwrap().1.get(k.name).unwrap();
+            let mut candidates = vec![other];
+            candidates.extend(others(&now));
+            candidates
+                .into_iter()
+                .find(|c| *c != now && build(&[("preset", Value::Text(name.to_string())), (k.name, c.clone())]).is_ok())
+                .map(|c| (*name, base, c))
+        });
+        let (preset, base, new) = found.unwrap_or_else(|| panic!("no other value for {}", k.name));
+        let mut c = base.clone();
+        c.set(k.name, &new).unwrap();
+        assert_eq!(c.get(k.name), Some(new.clone()), "{}", k.name);
+        let built = build(&[("preset", Value::Text(preset.into())), (k.name, new.clone())]).unwrap();
+        assert_eq!(built.get(k.name), Some(new), "{}", k.name);
+    }
+    assert_eq!(EnvConfig::default().get("frameskip"), None);
+}
+
+#[test]
+fn the_unknown_keyword_message_lists_exactly_the_declared_keywords() {
+    let Err(Error::Unknown { allowed, .. }) = EnvConfig::default().set("frameskip", &Value::Int(4)) else {
+        panic!("frameskip is not a keyword")
+    };
+    let (task, physics) = allowed.split_once(", or a physics parameter: ").unwrap();
+    let listed: Vec<&str> = task.split(", ").chain(physics.split(", ")).collect();
+    let mut declared: Vec<&str> = KEYWORDS.iter().filter(|k| !k.physics).map(|k| k.name).collect();
+    declared.extend(KEYWORDS.iter().filter(|k| k.physics).map(|k| k.name));
+    assert_eq!(listed, declared);
+    // The simulator takes the physics keywords only, with the same errors.
+    let base = quadcone_gym::Params::default();
+    let err = physics_from_keywords(base, [("preset", &Value::Text("v1".into()))]).unwrap_err();
+    assert!(
+        matches!(err, Error::Unknown { ref allowed, .. } if allowed == physics),
+        "{err}"
+    );
+    let p = physics_from_keywords(base, [("rotor_motor_tau", &f(0.04)), ("motor_tau", &f(0.02))]).unwrap();
+    assert_eq!((p.cone_motor_tau, p.rotor_motor_tau), (0.02, 0.04));
+    let err = physics_from_keywords(base, [("mass", &Value::Bool(true))]).unwrap_err();
+    assert!(matches!(err, Error::Type { .. }), "{err}");
+    // Every physics field of `Params` is a declared physics keyword.
+    for name in quadcone_gym::params::SCALAR_FIELDS.iter().chain(&["body_inertia"]) {
+        assert!(KEYWORDS.iter().any(|k| k.name == *name && k.physics), "{name}");
     }
 }

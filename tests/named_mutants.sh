@@ -11,17 +11,17 @@ check() {  # file, text, its mutation (the first occurrence), test binary
   echo "$r  $file '$from' -> '$to'  ($test: $(grep -E 'panicked at' /tmp/named_mutant.out | head -1 | cut -c1-80))"
   git checkout -q -- "$file"
 }
-check src/env/config.rs '    Ok((lo, hi))' '    Ok((-1.0, -1.0))' keywords
-check src/env/config.rs '"gusts" => self.disturbances.gusts = int_in(name, v, 0, MAX_GUSTS as i64)?,' '' keywords
-check src/env/config.rs 'cone_motor_tau == self' 'cone_motor_tau != self' keywords
+check src/env/config/values.rs '    Ok((lo, hi))' '    Ok((-1.0, -1.0))' keywords
+check src/env/config/keywords.rs 'c.disturbances.gusts = int_in' 'int_in' keywords
+check src/env/config/keywords.rs 'cone_motor_tau == p' 'cone_motor_tau != p' keywords
 check src/env/disturbances.rs 'r \* a.cos()' 'r + a.cos()' keywords
 check src/env/disturbances.rs '(t - g.onset)' '(t + g.onset)' keywords
 check src/model.rs '(ra - rt)' '(ra + rt)' physics
 # Survivors of the round-robin sample `--file 'src/env/*.rs' --shard 3/30` (docs/robustness.md).
-check src/env/config.rs '"stuck_cones" => self.faults.stuck_cones = arms(name, v)?,' '' keywords
-check src/env/config.rs '"target" => list(\&self.target),' '' keywords
-check src/env/config.rs '"observation" => Value::Text(self.observation.name().to_string()),' '' keywords
-check src/env/config.rs 'Value::List(items) if items.len() == N =>' 'Value::List(items) if true =>' keywords
+check src/env/config/keywords.rs 'c.faults.stuck_cones = arms' 'arms' keywords
+check src/env/config/keywords.rs 'get: |c| Value::reals(\&c.target)' 'get: |_c| Value::None' keywords
+check src/env/config/keywords.rs 'get: |c| Value::text(c.observation.name())' 'get: |_c| Value::None' keywords
+check src/env/config/values.rs 'Value::List(items) if items.len() == N =>' 'Value::List(items) if true =>' keywords
 check src/env/disturbances.rs '\&\& self.gusts > 0)' '\&\& self.gusts >= 0)' keywords
 check src/env/disturbances.rs 'random_range(0.0..=self.wind_max) \* weight' 'random_range(0.0..=self.wind_max) + weight' keywords
 check src/env/disturbances.rs 'self.gust_moment_max > 0.0 {' 'self.gust_moment_max == 0.0 {' keywords

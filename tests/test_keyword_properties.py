@@ -26,7 +26,7 @@ settings.register_profile("explore", max_examples=20000, deadline=None,
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 #: Every keyword of the env core: the scenario and task keywords and the physics fields.
-CORE_KEYWORDS = [name for name, *_ in _core.ENV_KEYWORDS] + list(_core.default_params())
+CORE_KEYWORDS = [k["name"] for k in _core.KEYWORDS]
 #: Keywords of the Python envs on top of the core's.
 VECTOR_KEYWORDS = ["max_episode_steps", "num_threads", "autoreset_mode"]
 SINGLE_KEYWORDS = ["render_mode", "render_size"]

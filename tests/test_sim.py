@@ -133,7 +133,12 @@ def test_motor_lag_is_a_first_order_response() -> None:
         ({"cone_motor_tau": -1.0}, ValueError, "cone_motor_tau"),
         ({"body_inertia": [1e-3, 0.0, 1e-3]}, ValueError, "body_inertia"),
         ({"mass": "heavy"}, TypeError, "mass"),
-        ({"wingspan": 1.0}, ValueError, "wingspan"),
+        ({"body_inertia": [1e-3, 1e-3]}, ValueError, "body_inertia"),
+        ({"body_inertia": 1e-3}, TypeError, "body_inertia"),
+        ({"mass": True}, TypeError, "mass"),
+        # Python's wording for an unknown keyword, as in the envs; env keywords are unknown here.
+        ({"wingspan": 1.0}, TypeError, "unexpected keyword argument 'wingspan'"),
+        ({"preset": "v1"}, TypeError, "unexpected keyword argument 'preset'"),
     ],
 )
 def test_bad_parameters_name_the_argument(kwargs: dict, error: type, match: str) -> None:

@@ -169,11 +169,12 @@ def test_the_docstring_documents_every_option_with_its_unit_and_defaults() -> No
     v0 = QuadConeEnv()._core.config()
     v1 = QuadConeEnv(preset="v1")._core.config()
     rows = {line.split("|")[1].strip(): line for line in doc.splitlines() if line.strip().startswith("| `")}
-    for name, unit, meaning in _core.ENV_KEYWORDS:
+    for k in _core.KEYWORDS:
+        name = k["name"]
         row = rows.get(f"`{name}`")
         assert row is not None, f"{name} is not in the arguments table"
         cells = [c.strip() for c in row.split("|")[1:-1]]
-        assert cells[1] == unit and cells[2] == meaning
+        assert cells[1] == k["unit"] and cells[2] == k["meaning"]
         if name != "preset":
             assert cells[3] != cells[4] or v0.get(name) == v1.get(name), name
     for section in ("## Observation Space", "## Arguments", "## Version History", "- v1:"):

@@ -23,7 +23,8 @@ RESET_OPTIONS = ("perturb",)
 def observation_index(name: str, preset: str = "v0") -> int:
     """First index of the observation block `name` (e.g. ``"rotation"``) in a preset's layout, from the Rust
     core's layout table."""
-    for block, start, *_ in _core.EnvCoreHandle(1, 1, 0, preset=preset).observation_layout():
+    given: dict[str, Any] = {"preset": preset}  # any string: the core names a wrong one
+    for block, start, *_ in _core.EnvCoreHandle(1, 1, 0, **given).observation_layout():
         if block == name:
             return int(start)
     raise KeyError(f"no observation block {name!r} in the {preset} layout")
@@ -421,18 +422,16 @@ def _observation_table(core: Any) -> str:
 
 
 def _arguments_table() -> str:
-    """Every keyword argument with its unit, meaning and v0/v1 defaults (from the Rust core)."""
-    v0 = _core.EnvCoreHandle(1, 1, 0).config()
-    v1 = _core.EnvCoreHandle(1, 1, 0, preset="v1").config()
+    """Every keyword argument with its unit, meaning and v0/v1 defaults (from the Rust declaration,
+    `_core.KEYWORDS`)."""
     lines = ["| argument | unit | meaning | v0 default | v1 default |", "|---|---|---|---|---|"]
-    for name, unit, meaning in _core.ENV_KEYWORDS:
-        d0 = "v0" if name == "preset" else _fmt(v0.get(name))
-        d1 = "v1" if name == "preset" else _fmt(v1.get(name))
-        lines.append(f"| `{name}` | {unit} | {meaning} | {d0} | {d1} |")
+    for k in _core.KEYWORDS:
+        name = k["name"]
+        d0 = "v0" if name == "preset" else _fmt(k["v0"])
+        d1 = "v1" if name == "preset" else _fmt(k["v1"])
+        lines.append(f"| `{name}` | {k['unit']} | {k['meaning']} | {d0} | {d1} |")
     lines.append("| `render_mode` | - | `\"rgb_array\"` or `\"human\"` | None | None |")
     lines.append("| `render_size` | px | image width and height | (480, 480) | (480, 480) |")
-    lines.append("| any physics field | | e.g. `mass`, `k_f`, `dt`, `cone_rate_max` (see `default_params()`); nominal "
-                 "values that randomisation draws around | Fig. 9 | Fig. 9 |")
     return "\n".join("    " + line for line in lines)
 
 

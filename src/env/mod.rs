@@ -31,9 +31,9 @@ use crate::model::{External, Inputs, Model, ROTOR_RATE};
 use crate::params::Error;
 
 pub use action::{map_action, nominal_rates, ACT_LEN};
-pub use config::{Autoreset, EnvConfig, Mode, Value};
+pub use config::{Autoreset, EnvConfig, Mode, Value, DIVERGENCE_BOUND};
 pub use layout::{ObservationLayout, OBS_LEN_V0, OBS_MAX, RATE_BOUND, VEL_BOUND};
-pub use observe::{distance, observe, reward_terms, DIVERGENCE_BOUND, N_TERMS, REWARD_TERMS};
+pub use observe::{distance, observe, reward_terms, N_TERMS, REWARD_TERMS};
 pub use slot::{FinalInfo, Slot, StepOut};
 
 use delay::delay_segments;

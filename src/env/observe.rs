@@ -5,7 +5,7 @@ use nalgebra::Vector3;
 
 use crate::model::{attitude, is_finite, Inputs, State, CONE_ANGLE, CONE_RATE, POS, RATES, ROTOR_RATE, VEL};
 
-use super::config::EnvConfig;
+use super::config::{EnvConfig, DIVERGENCE_BOUND};
 use super::layout::{ObservationLayout, OBS_MAX};
 use super::sensors::Sensed;
 
@@ -13,9 +13,6 @@ use super::sensors::Sensed;
 pub const N_TERMS: usize = 5;
 /// Names of the reward terms, in order; the reward is their sum.
 pub const REWARD_TERMS: [&str; N_TERMS] = ["alive", "position", "velocity", "body_rate", "tilt"];
-
-/// States whose magnitude exceeds this are treated as diverged, like non-finite ones.
-pub const DIVERGENCE_BOUND: f64 = 1e6;
 
 /// Reward weights: r = alive − w_p·‖e_p‖ − w_v·‖v‖ − w_ω·‖ω_B‖ − w_tilt·(1 − cos tilt).
 pub const ALIVE_BONUS: f64 = 1.0;

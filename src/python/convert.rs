@@ -6,6 +6,7 @@ use pyo3::exceptions::{PyMemoryError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyByteArray, PyBytes, PyDict, PyFloat, PyInt, PySequence, PyString};
 
+use crate::env::config::physics_from_keywords;
 use crate::env::Value;
 use crate::model::{normalize_quaternion, State, QUAT, STATE_LEN};
 use crate::params::{self, Error, Params};
@@ -20,49 +21,11 @@ impl From<Error> for PyErr {
     }
 }
 
-/// Builds parameters from keyword overrides of the defaults; unknown names are a `ValueError`.
+/// Builds parameters from keyword overrides of `base`: the physics keywords of the env's declaration
+/// (`env::config::KEYWORDS`), through the same conversions and errors (an unknown name is a `TypeError`).
 pub fn params_from(kwargs: Option<&Bound<'_, PyDict>>, base: Params) -> PyResult<Params> {
-    let mut p = base;
-    if let Some(kw) = kwargs {
-        for (key, value) in kw.iter() {
-            let name: String = key.extract()?;
-            if value.is_none() {
-                continue;
-            }
-            if name == "body_inertia" {
-                let v: Vec<f64> = value.extract().map_err(|_| {
-                    PyTypeError::new_err(format!("body_inertia must be a sequence of 3 floats, got {value}"))
-                })?;
-                if v.len() != 3 {
-                    return Err(PyValueError::new_err(format!(
-                        "body_inertia must have 3 entries, got {}",
-                        v.len()
-                    )));
-                }
-                p.body_inertia = [v[0], v[1], v[2]];
-                continue;
-            }
-            let Some(slot) = p.scalar_mut(&name) else {
-                return Err(PyValueError::new_err(format!(
-                    "unknown parameter {name:?}; allowed: {}, body_inertia",
-                    params::SCALAR_FIELDS.join(", ")
-                )));
-            };
-            if value.is_instance_of::<PyBool>() {
-                return Err(PyTypeError::new_err(format!(
-                    "{name} must be a real number, got {value}"
-                )));
-            }
-            *slot = value.extract::<f64>().map_err(|_| {
-                PyTypeError::new_err(format!(
-                    "{name} must be a real number, got {}",
-                    value.repr().map(|r| r.to_string()).unwrap_or_default()
-                ))
-            })?;
-        }
-    }
-    p.validate()?;
-    Ok(p)
+    let items = keyword_values(kwargs)?;
+    Ok(physics_from_keywords(base, items.iter().map(|(k, v)| (k.as_str(), v)))?)
 }
 
 pub fn params_dict<'py>(py: Python<'py>, p: &Params) -> PyResult<Bound<'py, PyDict>> {

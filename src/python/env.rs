@@ -8,12 +8,11 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList, PyString};
 
 use super::convert::{check_finite, check_shape, checked_state, keyword_values, params_dict, rows, value_to_py};
-use crate::env::config::KEYWORD_DOCS;
+use crate::env::config::KEYWORDS;
 use crate::env::{self, Autoreset, EnvConfig, EnvCore, Slot, ACT_LEN, N_TERMS, OBS_MAX};
 use crate::model;
 use crate::model::STATE_LEN;
 use crate::params::Error;
-use crate::params::SCALAR_FIELDS;
 
 type SingleStep<'py> = (Bound<'py, PyArray1<f32>>, f64, bool, bool, Bound<'py, PyDict>);
 
@@ -101,17 +100,8 @@ impl EnvCoreHandle {
     fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let cfg = self.core.config();
         let d = PyDict::new(py);
-        let names = KEYWORD_DOCS
-            .iter()
-            .map(|k| k.0)
-            .chain(SCALAR_FIELDS)
-            .chain(["body_inertia"]);
-        for name in names {
-            if let Some(v) = cfg.get(name) {
-                if name != "preset" {
-                    d.set_item(name, value_to_py(py, &v)?)?;
-                }
-            }
+        for k in KEYWORDS.iter().filter(|k| k.name != "preset") {
+            d.set_item(k.name, value_to_py(py, &(k.get)(cfg))?)?;
         }
         Ok(d)
     }

@@ -1,0 +1,328 @@
+//! Every keyword argument of the env core, declared once in [`KEYWORDS`]: its name, its Python type
+//! (for the stubs), unit and meaning (for the docs), whether the simulator takes it too (a physics
+//! parameter), and the configuration field it sets and reads. `EnvConfig::set`/`get`, the unknown-keyword
+//! message, the env's docstring table and the stubs of `_core.pyi` are all made from this table; the v0
+//! and v1 defaults are `get` on the presets.
+
+use crate::params::{Error, Params};
+
+use crate::env::disturbances::MAX_GUSTS;
+use crate::env::faults::FailedRotors;
+use crate::env::layout::ObservationLayout;
+
+use super::values::{arms, boolean, int_in, range, real, reals, text, Value};
+use super::{EnvConfig, Mode, MAX_SUBSTEPS};
+
+/// One keyword argument.
+pub struct Keyword {
+    pub name: &'static str,
+    /// The Python type of its value (the stubs add `| None`, which keeps the preset's value).
+    pub ty: &'static str,
+    pub unit: &'static str,
+    pub meaning: &'static str,
+    /// A physics parameter: taken by the simulator (`QuadConeSim`, the closed forms) as well as the env.
+    pub physics: bool,
+    /// Sets the field from a value other than `Value::None` (the name is the one to show in errors).
+    pub set: fn(&mut EnvConfig, &str, &Value) -> Result<(), Error>,
+    /// The field's current value.
+    pub get: fn(&EnvConfig) -> Value,
+}
+
+/// A real field of the configuration.
+macro_rules! real {
+    ($name:literal, $unit:literal, $meaning:literal, $($field:ident).+) => {
+        Keyword {
+            name: $name,
+            ty: "float",
+            unit: $unit,
+            meaning: $meaning,
+            physics: false,
+            set: |c, n, v| {
+                c.$($field).+ = real(n, v)?;
+                Ok(())
+            },
+            get: |c| Value::Float(c.$($field).+),
+        }
+    };
+}
+
+/// A real physics parameter, a field of [`Params`].
+macro_rules! physics {
+    ($name:literal, $unit:literal, $meaning:literal, $field:ident) => {
+        Keyword {
+            physics: true,
+            ..real!($name, $unit, $meaning, params.$field)
+        }
+    };
+}
+
+/// A sensor figure: `noise` or `bias` of one of the groups of `sensors::SENSOR_GROUPS`.
+macro_rules! sensor {
+    ($name:literal, $unit:literal, $meaning:literal, $kind:ident[$group:literal]) => {
+        Keyword {
+            name: $name,
+            ty: "float",
+            unit: $unit,
+            meaning: $meaning,
+            physics: false,
+            set: |c, n, v| {
+                c.sensors.$kind[$group] = real(n, v)?;
+                Ok(())
+            },
+            get: |c| Value::Float(c.sensors.$kind[$group]),
+        }
+    };
+}
+
+/// A keyword with a conversion of its own: `set` converts `v` (named `n` in errors) and assigns.
+macro_rules! keyword {
+    ($name:literal, $ty:literal, $unit:literal, $meaning:literal, physics: $physics:literal,
+     set: |$c:ident, $n:ident, $v:ident| $set:expr, get: |$g:ident| $get:expr $(,)?) => {
+        Keyword {
+            name: $name,
+            ty: $ty,
+            unit: $unit,
+            meaning: $meaning,
+            physics: $physics,
+            set: |$c, $n, $v| {
+                $set;
+                Ok(())
+            },
+            get: |$g| $get,
+        }
+    };
+}
+
+fn option(x: Option<f64>) -> Value {
+    x.map_or(Value::None, Value::Float)
+}
+
+/// Every keyword argument, in the order of the docs. (One declaration per entry, laid out by hand:
+/// rustfmt does not format macro arguments of this shape.)
+#[rustfmt::skip]
+pub static KEYWORDS: &[Keyword] = &[
+    keyword!("preset", r#"Literal["v0", "v1"]"#, "-", "`\"v0\"` or `\"v1\"`: the defaults everything else overrides",
+        physics: false,
+        // Applied first, by `EnvConfig::from_keywords`; here only its type is checked.
+        set: |_c, n, v| text(n, v)?, get: |_c| Value::None),
+    keyword!("mode", r#"Literal["healthy", "rotor_loss", "fault_injection"]"#, "-",
+        "`\"healthy\"`, `\"rotor_loss\"` or `\"fault_injection\"`: when the faults strike", physics: false,
+        set: |c, n, v| c.mode = Mode::parse(text(n, v)?)?, get: |c| Value::text(c.mode.name())),
+    physics!("phi", "rad", "cone angle φ, in [0, π/4)", phi),
+    keyword!("target", "Sequence[float]", "m", "target position", physics: false,
+        set: |c, n, v| c.target = reals::<3>(n, v)?, get: |c| Value::reals(&c.target)),
+    keyword!("fault_window", "Sequence[float]", "s", "window of the fault instant (`fault_injection`)",
+        physics: false,
+        set: |c, n, v| c.fault_window = range(n, v)?,
+        get: |c| Value::reals(&[c.fault_window.0, c.fault_window.1])),
+    real!("fault_at_start_probability", "-", "`fault_injection`: probability of faults from the first step instead",
+        fault_at_start_probability),
+    keyword!("failed_rotors", r#"Literal["all", "none", "random"] | int | Sequence[int]"#, "-",
+        "rotor motors that fail: `\"all\"`, `\"none\"`, arm numbers 1-4, or `\"random\"`", physics: false,
+        set: |c, n, v| c.faults.failed_rotors = failed_rotors(n, v)?,
+        get: |c| match c.faults.failed_rotors {
+            FailedRotors::Random => Value::text("random"),
+            FailedRotors::Arms([true, true, true, true]) => Value::text("all"),
+            FailedRotors::Arms([false, false, false, false]) => Value::text("none"),
+            FailedRotors::Arms(a) => Value::arms(&a),
+        }),
+    // The ranges of the faults are checked together by `Faults::validate`.
+    keyword!("fault_pattern_weights", "Sequence[float]", "-",
+        "`\"random\"`: weights of none, single, opposite, adjacent, triple, all", physics: false,
+        set: |c, n, v| c.faults.pattern_weights = reals::<6>(n, v)?,
+        get: |c| Value::reals(&c.faults.pattern_weights)),
+    keyword!("rotor_effectiveness", "Sequence[float]", "-",
+        "fraction of the commanded rate each rotor motor delivers after the fault", physics: false,
+        set: |c, n, v| c.faults.rotor_effectiveness = reals::<4>(n, v)?,
+        get: |c| Value::reals(&c.faults.rotor_effectiveness)),
+    keyword!("stuck_cones", "int | Sequence[int]", "-", "arm numbers whose cone motor stops at the fault (angle frozen)",
+        physics: false,
+        set: |c, n, v| c.faults.stuck_cones = arms(n, v)?, get: |c| Value::arms(&c.faults.stuck_cones)),
+    // Applied before the other keywords by `EnvConfig::from_keywords`, so that the specific time constants
+    // override it whatever the order.
+    keyword!("motor_tau", "float", "s", "first-order time constant of all motors; 0 = ideal", physics: true,
+        set: |c, n, v| {
+            let t = real(n, v)?;
+            c.params.cone_motor_tau = t;
+            c.params.rotor_motor_tau = t;
+        },
+        get: |c| {
+            let p = &c.params;
+            if p.cone_motor_tau == p.rotor_motor_tau { Value::Float(p.cone_motor_tau) } else { Value::None }
+        }),
+    physics!("cone_motor_tau", "s", "cone motors' time constant", cone_motor_tau),
+    physics!("rotor_motor_tau", "s", "rotor motors' time constant", rotor_motor_tau),
+    // Passing None switches the draw off (`EnvConfig::from_keywords`); the range is checked by `validated`.
+    keyword!("motor_tau_range", "Sequence[float]", "s", "(low, high): both time constants drawn per episode, uniform",
+        physics: false,
+        set: |c, n, v| c.actuators.motor_tau_range = Some(range(n, v)?),
+        get: |c| c.actuators.motor_tau_range.map_or(Value::None, |(a, b)| Value::reals(&[a, b]))),
+    // Bounded by the delay line's length, MAX_DELAY_CONTROL_STEPS · substeps, in `validated`.
+    keyword!("action_delay", "int", "physics steps", "actuation delay, at most 10 control steps", physics: false,
+        set: |c, n, v| c.actuators.delay_steps = int_in(n, v, 0, i64::MAX)?,
+        get: |c| Value::Int(c.actuators.delay_steps as i64)),
+    // The sensor, randomisation and disturbance figures are checked by `validated`, with the others.
+    sensor!("noise_position", "m", "sensor noise std, position", noise[0]),
+    sensor!("noise_velocity", "m/s", "sensor noise std, velocity", noise[1]),
+    sensor!("noise_attitude", "rad", "sensor noise std, attitude (a rotation about each body axis)", noise[2]),
+    sensor!("noise_body_rates", "rad/s", "sensor noise std, body rates", noise[3]),
+    sensor!("noise_cone_angles", "rad", "sensor noise std, cone angles", noise[4]),
+    sensor!("noise_motor_rates", "rad/s", "sensor noise std, motor rates", noise[5]),
+    sensor!("bias_position", "m", "std of the per-episode sensor bias, position", bias[0]),
+    sensor!("bias_velocity", "m/s", "std of the per-episode sensor bias, velocity", bias[1]),
+    sensor!("bias_attitude", "rad", "std of the per-episode sensor bias, attitude", bias[2]),
+    sensor!("bias_body_rates", "rad/s", "std of the per-episode sensor bias, body rates", bias[3]),
+    sensor!("bias_cone_angles", "rad", "std of the per-episode sensor bias, cone angles", bias[4]),
+    sensor!("bias_motor_rates", "rad/s", "std of the per-episode sensor bias, motor rates", bias[5]),
+    real!("randomize_mass", "-", "relative half-width of the per-episode draw of the mass", randomization.mass),
+    real!("randomize_inertia", "-", "relative half-width of each body inertia's draw", randomization.inertia),
+    real!("randomize_k_f", "-", "relative half-width of the draw of k_f", randomization.k_f),
+    real!("randomize_k_m", "-", "relative half-width of the draw of k_m", randomization.k_m),
+    real!("randomize_arm_length", "-", "relative half-width of the draw of the arm length", randomization.arm_length),
+    real!("wind_max", "m·g", "largest steady horizontal wind force", disturbances.wind_max),
+    real!("gust_max", "m·g", "largest gust force (1 − cos pulses, direction uniform)", disturbances.gust_max),
+    real!("gust_moment_max", "N·m", "largest gust moment", disturbances.gust_moment_max),
+    keyword!("gusts", "int", "-", "gusts per episode, at most 4", physics: false,
+        set: |c, n, v| c.disturbances.gusts = int_in(n, v, 0, MAX_GUSTS as i64)?,
+        get: |c| Value::Int(c.disturbances.gusts as i64)),
+    keyword!("gust_duration", "Sequence[float]", "s", "(low, high) of a gust's duration", physics: false,
+        set: |c, n, v| c.disturbances.gust_duration = range(n, v)?,
+        get: |c| Value::reals(&[c.disturbances.gust_duration.0, c.disturbances.gust_duration.1])),
+    real!("disturbance_horizon", "s", "span over which gust onsets are drawn", disturbances.horizon),
+    real!("terminate_distance", "m", "termination distance from the target", terminate_distance),
+    keyword!("allow_reverse_cone", "bool", "-", "failed rotors: cone motors may also spin backwards", physics: false,
+        set: |c, n, v| c.allow_reverse_cone = boolean(n, v)?, get: |c| Value::Bool(c.allow_reverse_cone)),
+    keyword!("substeps", "int", "-", "physics steps (of `dt`) per control step", physics: false,
+        set: |c, n, v| c.substeps = int_in(n, v, 1, MAX_SUBSTEPS as i64)?, get: |c| Value::Int(c.substeps as i64)),
+    keyword!("observation", r#"Literal["v0", "v1"]"#, "-", "`\"v0\"` (35 entries) or `\"v1\"` (38)", physics: false,
+        set: |c, n, v| c.observation = ObservationLayout::parse(text(n, v)?)?,
+        get: |c| Value::text(c.observation.name())),
+    // The vehicle (Fig. 9) and its simulation; `Params::validate` checks them.
+    physics!("arm_length", "m", "arm length L, centre to the thrust point", arm_length),
+    physics!("link_length", "m", "link length d between the cone and rotor frames (eq. 27 and 34 only)", link_length),
+    physics!("gravity", "m/s²", "gravitational acceleration g", gravity),
+    physics!("mass", "kg", "total mass m", mass),
+    keyword!("body_inertia", "Sequence[float]", "kg·m²", "principal body inertias I_B about X_B, Y_B, Z_B",
+        physics: true,
+        set: |c, n, v| c.params.body_inertia = reals::<3>(n, v)?, get: |c| Value::reals(&c.params.body_inertia)),
+    physics!("cone_inertia_transverse", "kg·m²", "cone-motor inertia transverse to its spin axis",
+        cone_inertia_transverse),
+    physics!("cone_inertia_axial", "kg·m²", "cone-motor inertia about its spin axis", cone_inertia_axial),
+    physics!("rotor_inertia_transverse", "kg·m²", "rotor inertia transverse to its spin axis",
+        rotor_inertia_transverse),
+    physics!("rotor_inertia_axial", "kg·m²", "rotor inertia about its spin axis", rotor_inertia_axial),
+    physics!("k_f", "N·s²/rad²", "thrust coefficient (eq. 21)", k_f),
+    physics!("k_m", "N·m·s²/rad²", "drag-moment coefficient (eq. 22)", k_m),
+    physics!("dt", "s", "physics (RK4) step, in (0, 0.1]", dt),
+    // The env derives a limit not given from the hover rates (`validated`); the simulator's default is 2000.
+    keyword!("cone_rate_max", "float", "rad/s", "cone-motor rate limit θ̇_max, which scales the actions (env: 2·θ̇_c \
+        of eq. 32-33 unless given)", physics: true,
+        set: |c, n, v| c.cone_rate_max = Some(real(n, v)?), get: |c| option(c.cone_rate_max)),
+    keyword!("rotor_rate_max", "float", "rad/s", "rotor-motor rate limit ϖ_max, which scales the actions (env: 2·ϖ_2 \
+        of eq. 29 unless given)", physics: true,
+        set: |c, n, v| c.rotor_rate_max = Some(real(n, v)?), get: |c| option(c.rotor_rate_max)),
+];
+
+/// `failed_rotors`: `"all"`, `"none"`, `"random"` or arm numbers.
+fn failed_rotors(name: &str, v: &Value) -> Result<FailedRotors, Error> {
+    Ok(match v {
+        Value::Text(s) => match s.as_str() {
+            "all" => FailedRotors::Arms([true; 4]),
+            "none" => FailedRotors::Arms([false; 4]),
+            "random" => FailedRotors::Random,
+            _ => {
+                return Err(Error::invalid(
+                    name,
+                    v,
+                    "must be 'all', 'none', 'random' or a sequence of arm numbers 1-4",
+                ))
+            }
+        },
+        _ => FailedRotors::Arms(arms(name, v)?),
+    })
+}
+
+fn names(physics: bool) -> String {
+    KEYWORDS
+        .iter()
+        .filter(|k| k.physics == physics)
+        .map(|k| k.name)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The declaration of keyword `name` (of the physics parameters only, when `physics_only`), or the
+/// unknown-keyword error listing what is allowed (a `TypeError` in Python, in Python's own wording).
+pub fn keyword(name: &str, physics_only: bool) -> Result<&'static Keyword, Error> {
+    match KEYWORDS.iter().find(|k| k.name == name && (k.physics || !physics_only)) {
+        Some(k) => Ok(k),
+        None => Err(Error::Unknown {
+            name: name.to_string(),
+            allowed: if physics_only {
+                names(true)
+            } else {
+                format!("{}, or a physics parameter: {}", names(false), names(true))
+            },
+        }),
+    }
+}
+
+/// Sets the keywords of `items` on `cfg` (but `preset`, which the env applies first): `motor_tau` first
+/// (it sets both time constants, and the specific ones override it whatever the order), then the others
+/// in order. `None` keeps a value.
+pub(super) fn set_all<'a>(
+    cfg: &mut EnvConfig,
+    items: impl IntoIterator<Item = (&'a str, &'a Value)> + Clone,
+    physics_only: bool,
+) -> Result<(), Error> {
+    let first = items.clone().into_iter().filter(|(k, _)| *k == "motor_tau");
+    let rest = items
+        .into_iter()
+        .filter(|(k, _)| *k != "motor_tau" && (physics_only || *k != "preset"));
+    for (name, v) in first.chain(rest) {
+        if *v != Value::None {
+            (keyword(name, physics_only)?.set)(cfg, name, v)?;
+        }
+    }
+    Ok(())
+}
+
+/// The simulator's parameters: `base` with the physics keywords of `items` applied, validated. Any other
+/// keyword is unknown.
+pub fn physics_from_keywords<'a>(
+    base: Params,
+    items: impl IntoIterator<Item = (&'a str, &'a Value)> + Clone,
+) -> Result<Params, Error> {
+    let mut cfg = EnvConfig {
+        params: base,
+        cone_rate_max: Some(base.cone_rate_max),
+        rotor_rate_max: Some(base.rotor_rate_max),
+        ..EnvConfig::default()
+    };
+    set_all(&mut cfg, items, true)?;
+    let p = Params {
+        cone_rate_max: cfg.cone_rate_max.unwrap_or(base.cone_rate_max),
+        rotor_rate_max: cfg.rotor_rate_max.unwrap_or(base.rotor_rate_max),
+        ..cfg.params
+    };
+    p.validate()?;
+    Ok(p)
+}
+
+impl EnvConfig {
+    /// Sets one keyword argument of [`KEYWORDS`]; `None` keeps the value. An unknown name is
+    /// [`Error::Unknown`], a value of the wrong kind [`Error::Type`], a bad value [`Error::Invalid`];
+    /// ranges that depend on other fields are checked by [`EnvConfig::validated`].
+    pub fn set(&mut self, name: &str, v: &Value) -> Result<(), Error> {
+        if *v == Value::None {
+            return Ok(());
+        }
+        (keyword(name, false)?.set)(self, name, v)
+    }
+
+    /// The current value of a keyword argument of [`KEYWORDS`] (for the docs and `info`); `None` for an
+    /// unknown name.
+    pub fn get(&self, name: &str) -> Option<Value> {
+        KEYWORDS.iter().find(|k| k.name == name).map(|k| (k.get)(self))
+    }
+}
