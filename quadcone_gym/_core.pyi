@@ -1,10 +1,105 @@
 """Type stubs of the compiled module `quadcone_gym._core` (src/python/)."""
 
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, Literal, TypedDict, final, type_check_only
 
 import numpy as np
 from numpy.typing import NDArray
+from typing_extensions import Unpack
+
+# BEGIN GENERATED: written by `python -m quadcone_gym._stubs` from `_core`; do not edit.
+__all__ = [
+    "Simulator",
+    "EnvCoreHandle",
+    "hover_rotor_rates",
+    "hover_inputs",
+    "fault_hover_cone_rate",
+    "fault_hover_oscillation_amplitude",
+    "cone_range",
+    "centripetal_force",
+    "trade_off_cost",
+    "trade_off_minimizer",
+    "is_admissible",
+    "clip_admissible",
+    "default_params",
+    "STATE_LEN",
+    "OBS_LEN",
+    "ACT_LEN",
+    "MODES",
+    "EPISODE_STEPS",
+    "HOVER_CONE_ANGLES",
+    "REWARD_TERMS",
+    "PARAMETER_NAMES",
+    "KEYWORDS",
+    "STATE_FIELDS",
+    "FAULT_PATTERNS",
+    "SENSOR_GROUPS",
+    "SENSOR_UNITS",
+    "__version__",
+]
+
+@type_check_only
+class _PhysicsKeywords(TypedDict, total=False):
+    phi: float | None
+    motor_tau: float | None
+    cone_motor_tau: float | None
+    rotor_motor_tau: float | None
+    arm_length: float | None
+    link_length: float | None
+    gravity: float | None
+    mass: float | None
+    body_inertia: Sequence[float] | None
+    cone_inertia_transverse: float | None
+    cone_inertia_axial: float | None
+    rotor_inertia_transverse: float | None
+    rotor_inertia_axial: float | None
+    k_f: float | None
+    k_m: float | None
+    dt: float | None
+    cone_rate_max: float | None
+    rotor_rate_max: float | None
+
+@type_check_only
+class _EnvKeywords(_PhysicsKeywords, total=False):
+    preset: Literal["v0", "v1"] | None
+    mode: Literal["healthy", "rotor_loss", "fault_injection"] | None
+    target: Sequence[float] | None
+    fault_window: Sequence[float] | None
+    fault_at_start_probability: float | None
+    failed_rotors: Literal["all", "none", "random"] | int | Sequence[int] | None
+    fault_pattern_weights: Sequence[float] | None
+    rotor_effectiveness: Sequence[float] | None
+    stuck_cones: int | Sequence[int] | None
+    motor_tau_range: Sequence[float] | None
+    action_delay: int | None
+    noise_position: float | None
+    noise_velocity: float | None
+    noise_attitude: float | None
+    noise_body_rates: float | None
+    noise_cone_angles: float | None
+    noise_motor_rates: float | None
+    bias_position: float | None
+    bias_velocity: float | None
+    bias_attitude: float | None
+    bias_body_rates: float | None
+    bias_cone_angles: float | None
+    bias_motor_rates: float | None
+    randomize_mass: float | None
+    randomize_inertia: float | None
+    randomize_k_f: float | None
+    randomize_k_m: float | None
+    randomize_arm_length: float | None
+    wind_max: float | None
+    gust_max: float | None
+    gust_moment_max: float | None
+    gusts: int | None
+    gust_duration: Sequence[float] | None
+    disturbance_horizon: float | None
+    terminate_distance: float | None
+    allow_reverse_cone: bool | None
+    substeps: int | None
+    observation: Literal["v0", "v1"] | None
+# END GENERATED
 
 STATE_LEN: int
 OBS_LEN: int
@@ -21,10 +116,13 @@ SENSOR_GROUPS: list[str]
 SENSOR_UNITS: list[str]
 __version__: str
 
+@final
 class Simulator:
     """N vehicles sharing one set of parameters, stepped together (the low-level simulator)."""
 
-    def __init__(self, num_vehicles: int = 1, num_threads: int = 1, **kwargs: Any) -> None: ...
+    def __new__(
+        cls, num_vehicles: int = 1, num_threads: int = 1, **kwargs: Unpack[_PhysicsKeywords]
+    ) -> Simulator: ...
     @property
     def num_vehicles(self) -> int: ...
     @property
@@ -43,10 +141,13 @@ class Simulator:
     def euler(self) -> NDArray[np.float64]: ...
     def angular_momentum(self) -> NDArray[np.float64]: ...
 
+@final
 class EnvCoreHandle:
     """N environments of QuadCone-v0/v1 stepped in one call."""
 
-    def __init__(self, num_envs: int = 1, num_threads: int = 1, max_steps: int = 0, **kwargs: Any) -> None: ...
+    def __new__(
+        cls, num_envs: int = 1, num_threads: int = 1, max_steps: int = 0, **kwargs: Unpack[_EnvKeywords]
+    ) -> EnvCoreHandle: ...
     @property
     def num_envs(self) -> int: ...
     @property
@@ -64,7 +165,7 @@ class EnvCoreHandle:
     def check_episode_steps(self, max_steps: int) -> None: ...
     def observation_layout(self) -> list[tuple[str, int, int, str, str]]: ...
     def scenario(self, i: int) -> dict[str, Any]: ...
-    def failed_rotors(self, i: int) -> tuple[bool, bool, bool, bool]: ...
+    def failed_rotors(self, i: int) -> list[bool]: ...
     def observation_bounds(self) -> tuple[NDArray[np.float32], NDArray[np.float32]]: ...
     def snapshot(self) -> bytes: ...
     def restore(self, data: bytes) -> None: ...
