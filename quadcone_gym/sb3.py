@@ -135,6 +135,7 @@ class QuadConeSB3VecEnv(CoreOwner, VecEnv):
             infos[i]["diverged"] = bool(d["final_diverged"][i])
         for i, info in enumerate(infos):
             info["rotor_failed"] = bool(d["rotor_failed"][i])
+            info["failed_mask"] = d["failed_mask"][i].tolist()
         return obs, reward.astype(np.float32), done, infos
 
     def open_loop_actions(self) -> np.ndarray:

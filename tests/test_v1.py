@@ -16,6 +16,7 @@ from gymnasium.utils.env_checker import check_env
 import quadcone_gym  # noqa: F401
 from quadcone_gym import _core
 from quadcone_gym.envs.quadcone import QuadConeEnv
+from quadcone_gym.envs.vector import QuadConeVectorEnv
 from quadcone_gym.sb3 import QuadConeSB3VecEnv
 
 MODES = ("healthy", "rotor_loss", "fault_injection")
@@ -120,7 +121,7 @@ def test_reset_info_has_the_episode_draws() -> None:
     nominal = _core.default_params()
     assert abs(s["mass"] / nominal["mass"] - 1) <= 0.15 and s["mass"] != nominal["mass"]
     assert 0.01 <= s["cone_motor_tau"] <= 0.05 and 0.01 <= s["rotor_motor_tau"] <= 0.05
-    assert set(s["failed_rotors"]) <= {1, 2, 3, 4}
+    assert set(s["failed_arms"]) <= {1, 2, 3, 4}
     assert len(s["gusts"]) == 2 and all(np.linalg.norm(g[2]) <= 0.5 * s["mass"] * 9.8 for g in s["gusts"])
     _, again = env.reset(seed=5)
     assert again["scenario"] == s
@@ -203,3 +204,23 @@ def test_vector_env_infos_carry_each_new_episodes_draws() -> None:
                 assert infos["scenario"][i]["mass"] > 0
                 seen += 1
     assert seen >= n, "the autoresets' draws were not reported"
+
+
+def test_the_fault_mask_and_the_failed_arms_keep_one_name_and_one_shape_each() -> None:
+    """`failed_rotors` is the keyword; the mask of failed rotor motors is `failed_mask` (4 bools per env)
+    in every info and the core; the episode's arms are `scenario["failed_arms"]` (arm numbers)."""
+    mask = [True, False, True, False]
+    env = QuadConeEnv(preset="v1", mode="rotor_loss", failed_rotors=[1, 3])
+    _, info = env.reset(seed=0)
+    assert info["scenario"]["failed_arms"] == [1, 3] and "failed_rotors" not in info["scenario"]
+    assert info["failed_mask"] == mask and "failed_rotors" not in info
+    info = env.step(np.zeros(8, np.float32))[4]
+    assert info["failed_mask"] == mask and env._core.failed_mask(0) == mask
+    vec = QuadConeVectorEnv(3, preset="v1", mode="rotor_loss", failed_rotors=[2])
+    vec.reset(seed=0)
+    infos = vec.step(np.zeros((3, 8), np.float32))[4]
+    assert infos["failed_mask"].tolist() == [[False, True, False, False]] * 3 and infos["_failed_mask"].all()
+    sb3 = QuadConeSB3VecEnv(2, preset="v1", mode="rotor_loss", failed_rotors=[4])
+    sb3.reset()
+    sb3.step_async(np.zeros((2, 8), np.float32))
+    assert [i["failed_mask"] for i in sb3.step_wait()[3]] == [[False, False, False, True]] * 2

@@ -239,7 +239,9 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     or θ̇_c for failed rotors). `reset(options={"perturb": False})` gives the nominal start exactly (at
     the target, level, at rest, phase 0). Then the episode's scenario is drawn, each part only when it
     is switched on: the fault pattern, the vehicle's parameters, the motor time constants, the sensor
-    bias, the wind and the gusts. They are in `info["scenario"]` after `reset`.
+    bias, the wind and the gusts. They are in `info["scenario"]` after `reset`; its `failed_arms` lists
+    the arm numbers whose rotor motor fails in the episode. At every step `info["failed_mask"]` (4 bools,
+    arms 1-4) says which rotor motors have failed so far and `info["rotor_failed"]` whether any has.
 
     ## Episode End
     Termination: the distance to the target exceeds `terminate_distance` (default 2 m), or the state

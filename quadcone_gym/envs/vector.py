@@ -40,6 +40,7 @@ def vector_infos(d: dict[str, Any], control_dt: float, with_terms: bool = True) 
     infos: dict[str, Any] = {
         "applied_rates": d["applied_rates"],
         "rotor_failed": d["rotor_failed"],
+        "failed_mask": d["failed_mask"],
         "fault_time": d["fault_time"],
         "diverged": d["diverged"],
         "distance": d["distance"],

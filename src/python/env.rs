@@ -265,7 +265,7 @@ impl EnvCoreHandle {
         )
     }
 
-    /// Per-env details of the last step: a dict of arrays (diverged, rotor_failed, failed_rotors,
+    /// Per-env details of the last step: a dict of arrays (diverged, rotor_failed, failed_mask,
     /// applied_rates, reward_terms, fault_time, elapsed_steps, reset, final_observation, final_terminated,
     /// ...).
     fn details<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
@@ -276,7 +276,7 @@ impl EnvCoreHandle {
         d.set_item("diverged", PyArray1::from_iter(py, s.iter().map(|x| x.out.diverged)))?;
         d.set_item("rotor_failed", PyArray1::from_iter(py, s.iter().map(Slot::any_failed)))?;
         let failed: Vec<bool> = s.iter().flat_map(|x| x.failed()).collect();
-        d.set_item("failed_rotors", PyArray1::from_vec(py, failed).reshape([n, 4])?)?;
+        d.set_item("failed_mask", PyArray1::from_vec(py, failed).reshape([n, 4])?)?;
         d.set_item("applied_rates", rows(py, s.iter().map(|x| x.out.applied), n))?;
         d.set_item("reward_terms", rows::<N_TERMS>(py, s.iter().map(|x| x.out.terms), n))?;
         d.set_item(
@@ -319,8 +319,8 @@ impl EnvCoreHandle {
         Ok(self.core.slots()[i].any_failed())
     }
 
-    /// Which rotor motors of environment `i` have failed (arms 1-4).
-    fn failed_rotors(&self, i: usize) -> PyResult<[bool; 4]> {
+    /// Which rotor motors of environment `i` have failed: a mask over arms 1-4.
+    fn failed_mask(&self, i: usize) -> PyResult<[bool; 4]> {
         self.check_index(i)?;
         Ok(self.core.slots()[i].failed())
     }
@@ -340,7 +340,7 @@ impl EnvCoreHandle {
         d.set_item("cone_motor_tau", p.cone_motor_tau)?;
         d.set_item("rotor_motor_tau", p.rotor_motor_tau)?;
         let arms: Vec<usize> = (0..4).filter(|k| s.faults.pending[*k]).map(|k| k + 1).collect();
-        d.set_item("failed_rotors", arms)?;
+        d.set_item("failed_arms", arms)?;
         let faulty = s.faults.pending.iter().any(|f| *f);
         d.set_item("fault_at_start", faulty && s.fault_step.is_none())?;
         d.set_item("fault_time", fault_time(s, self.core.config().control_dt()))?;
@@ -409,7 +409,7 @@ impl EnvCoreHandle {
             "thrusts",
             PyArray1::from_iter(py, (0..4).map(|k| m.arm_state(y, k).thrust)),
         )?;
-        d.set_item("failed_rotors", slot.failed())?;
+        d.set_item("failed_mask", slot.failed())?;
         Ok(d)
     }
 
@@ -471,7 +471,7 @@ impl EnvCoreHandle {
         PyArray1::from_vec(py, flat).reshape([n, k]).expect("shape")
     }
 
-    /// The info dict of environment 0: applied_rates, rotor_failed, failed_rotors, fault_time,
+    /// The info dict of environment 0: applied_rates, rotor_failed, failed_mask, fault_time,
     /// diverged, distance, time and, after a step, reward_terms.
     fn single_info<'py>(&self, py: Python<'py>, with_terms: bool) -> PyResult<Bound<'py, PyDict>> {
         let cfg = self.core.config();
@@ -481,7 +481,7 @@ impl EnvCoreHandle {
         let d = PyDict::new(py);
         d.set_item(intern!(py, "applied_rates"), PyArray1::from_slice(py, &out.applied))?;
         d.set_item(intern!(py, "rotor_failed"), slot.any_failed())?;
-        d.set_item(intern!(py, "failed_rotors"), slot.failed())?;
+        d.set_item(intern!(py, "failed_mask"), slot.failed())?;
         d.set_item(intern!(py, "fault_time"), fault_time(slot, cfg.control_dt()))?;
         d.set_item(intern!(py, "diverged"), out.diverged)?;
         d.set_item(intern!(py, "distance"), distance)?;
