@@ -22,9 +22,9 @@ ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "train" / "record.py"
 
 
-def test_overlay_names_time_distance_and_failed_rotors() -> None:
-    before = record.overlay_lines({"time": 1.5, "distance": 0.02, "failed_rotors": [False] * 4}, "title")
-    after = record.overlay_lines({"time": 3.25, "distance": 0.123, "failed_rotors": [True, False, True, False]}, "t")
+def test_overlay_names_time_distance_and_failed_mask() -> None:
+    before = record.overlay_lines({"time": 1.5, "distance": 0.02, "failed_mask": [False] * 4}, "title")
+    after = record.overlay_lines({"time": 3.25, "distance": 0.123, "failed_mask": [True, False, True, False]}, "t")
     assert before[1][0] == "t =  1.50 s   distance = 0.020 m"
     assert before[2] == ("rotor motors: all working", record.HEALTHY)
     assert after[2] == ("rotor motors failed: 1 3", record.FAILED)

@@ -43,7 +43,7 @@ TEXT = (40, 40, 50)
 
 
 def overlay_lines(info: dict[str, Any], title: str) -> list[tuple[str, tuple[int, int, int]]]:
-    failed = [k + 1 for k, f in enumerate(info["failed_rotors"]) if f]
+    failed = [k + 1 for k, f in enumerate(info["failed_mask"]) if f]
     status = ("rotor motors failed: " + " ".join(map(str, failed))) if failed else "rotor motors: all working"
     return [(title, TEXT), (f"t = {info['time']:5.2f} s   distance = {info['distance']:.3f} m", TEXT),
             (status, FAILED if failed else HEALTHY)]

@@ -8,12 +8,11 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList, PyString};
 
 use super::convert::{check_finite, check_shape, checked_state, keyword_values, params_dict, rows, value_to_py};
-use crate::env::config::KEYWORD_DOCS;
+use crate::env::config::KEYWORDS;
 use crate::env::{self, Autoreset, EnvConfig, EnvCore, Slot, ACT_LEN, N_TERMS, OBS_MAX};
 use crate::model;
 use crate::model::STATE_LEN;
 use crate::params::Error;
-use crate::params::SCALAR_FIELDS;
 
 type SingleStep<'py> = (Bound<'py, PyArray1<f32>>, f64, bool, bool, Bound<'py, PyDict>);
 
@@ -101,17 +100,8 @@ impl EnvCoreHandle {
     fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let cfg = self.core.config();
         let d = PyDict::new(py);
-        let names = KEYWORD_DOCS
-            .iter()
-            .map(|k| k.0)
-            .chain(SCALAR_FIELDS)
-            .chain(["body_inertia"]);
-        for name in names {
-            if let Some(v) = cfg.get(name) {
-                if name != "preset" {
-                    d.set_item(name, value_to_py(py, &v)?)?;
-                }
-            }
+        for k in KEYWORDS.iter().filter(|k| k.name != "preset") {
+            d.set_item(k.name, value_to_py(py, &(k.get)(cfg))?)?;
         }
         Ok(d)
     }
@@ -275,7 +265,7 @@ impl EnvCoreHandle {
         )
     }
 
-    /// Per-env details of the last step: a dict of arrays (diverged, rotor_failed, failed_rotors,
+    /// Per-env details of the last step: a dict of arrays (diverged, rotor_failed, failed_mask,
     /// applied_rates, reward_terms, fault_time, elapsed_steps, reset, final_observation, final_terminated,
     /// ...).
     fn details<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
@@ -286,7 +276,7 @@ impl EnvCoreHandle {
         d.set_item("diverged", PyArray1::from_iter(py, s.iter().map(|x| x.out.diverged)))?;
         d.set_item("rotor_failed", PyArray1::from_iter(py, s.iter().map(Slot::any_failed)))?;
         let failed: Vec<bool> = s.iter().flat_map(|x| x.failed()).collect();
-        d.set_item("failed_rotors", PyArray1::from_vec(py, failed).reshape([n, 4])?)?;
+        d.set_item("failed_mask", PyArray1::from_vec(py, failed).reshape([n, 4])?)?;
         d.set_item("applied_rates", rows(py, s.iter().map(|x| x.out.applied), n))?;
         d.set_item("reward_terms", rows::<N_TERMS>(py, s.iter().map(|x| x.out.terms), n))?;
         d.set_item(
@@ -329,8 +319,8 @@ impl EnvCoreHandle {
         Ok(self.core.slots()[i].any_failed())
     }
 
-    /// Which rotor motors of environment `i` have failed (arms 1-4).
-    fn failed_rotors(&self, i: usize) -> PyResult<[bool; 4]> {
+    /// Which rotor motors of environment `i` have failed: a mask over arms 1-4.
+    fn failed_mask(&self, i: usize) -> PyResult<[bool; 4]> {
         self.check_index(i)?;
         Ok(self.core.slots()[i].failed())
     }
@@ -350,7 +340,7 @@ impl EnvCoreHandle {
         d.set_item("cone_motor_tau", p.cone_motor_tau)?;
         d.set_item("rotor_motor_tau", p.rotor_motor_tau)?;
         let arms: Vec<usize> = (0..4).filter(|k| s.faults.pending[*k]).map(|k| k + 1).collect();
-        d.set_item("failed_rotors", arms)?;
+        d.set_item("failed_arms", arms)?;
         let faulty = s.faults.pending.iter().any(|f| *f);
         d.set_item("fault_at_start", faulty && s.fault_step.is_none())?;
         d.set_item("fault_time", fault_time(s, self.core.config().control_dt()))?;
@@ -419,7 +409,7 @@ impl EnvCoreHandle {
             "thrusts",
             PyArray1::from_iter(py, (0..4).map(|k| m.arm_state(y, k).thrust)),
         )?;
-        d.set_item("failed_rotors", slot.failed())?;
+        d.set_item("failed_mask", slot.failed())?;
         Ok(d)
     }
 
@@ -481,7 +471,7 @@ impl EnvCoreHandle {
         PyArray1::from_vec(py, flat).reshape([n, k]).expect("shape")
     }
 
-    /// The info dict of environment 0: applied_rates, rotor_failed, failed_rotors, fault_time,
+    /// The info dict of environment 0: applied_rates, rotor_failed, failed_mask, fault_time,
     /// diverged, distance, time and, after a step, reward_terms.
     fn single_info<'py>(&self, py: Python<'py>, with_terms: bool) -> PyResult<Bound<'py, PyDict>> {
         let cfg = self.core.config();
@@ -491,7 +481,7 @@ impl EnvCoreHandle {
         let d = PyDict::new(py);
         d.set_item(intern!(py, "applied_rates"), PyArray1::from_slice(py, &out.applied))?;
         d.set_item(intern!(py, "rotor_failed"), slot.any_failed())?;
-        d.set_item(intern!(py, "failed_rotors"), slot.failed())?;
+        d.set_item(intern!(py, "failed_mask"), slot.failed())?;
         d.set_item(intern!(py, "fault_time"), fault_time(slot, cfg.control_dt()))?;
         d.set_item(intern!(py, "diverged"), out.diverged)?;
         d.set_item(intern!(py, "distance"), distance)?;
