@@ -258,6 +258,12 @@ fn messages_show_floats_in_their_short_form_and_state_the_rule() {
         err.starts_with("got an unexpected keyword argument 'frameskip'"),
         "{err}"
     );
+    // None keeps a declared keyword's preset value; an unknown name is refused whatever its value.
+    let err = message(build(&[("frameskip", Value::None)]));
+    assert!(
+        err.starts_with("got an unexpected keyword argument 'frameskip'"),
+        "{err}"
+    );
 }
 
 #[test]

@@ -90,6 +90,15 @@ def test_the_unknown_keyword_errors_list_exactly_the_declared_keywords() -> None
     assert str(sim_err.value).split("; allowed: ", 1)[1].split(", ") == PHYSICS
 
 
+@pytest.mark.parametrize("make", [lambda: QuadConeEnv(frameskip=None), lambda: QuadConeSim(frameskip=None),
+                                  lambda: QuadConeBatchSim(2, frameskip=None), lambda: QuadConeSim(preset=None)],
+                         ids=["env", "sim", "batch-sim", "sim-env-keyword"])
+def test_an_unknown_keyword_is_refused_even_as_none(make: Any) -> None:
+    """None keeps a declared keyword's preset value; an unknown name passed as None used to be dropped silently."""
+    with pytest.raises(TypeError, match="unexpected keyword argument '(frameskip|preset)'"):
+        make()
+
+
 def stub_keywords(cls: str) -> list[str]:
     text = _stubs.STUBS.read_text(encoding="utf-8")
     body = text.split(f"class {cls}(", 1)[1].split("\n\n", 1)[0]

@@ -280,8 +280,10 @@ pub(super) fn set_all<'a>(
         .into_iter()
         .filter(|(k, _)| *k != "motor_tau" && (physics_only || *k != "preset"));
     for (name, v) in first.chain(rest) {
+        // The name is checked whatever the value: an unknown keyword is refused even as None.
+        let k = keyword(name, physics_only)?;
         if *v != Value::None {
-            (keyword(name, physics_only)?.set)(cfg, name, v)?;
+            (k.set)(cfg, name, v)?;
         }
     }
     Ok(())
