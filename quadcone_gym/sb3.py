@@ -35,7 +35,8 @@ class QuadConeSB3VecEnv(CoreOwner, VecEnv):
     ``infos[i]["TimeLimit.truncated"]`` when it ended by the time limit.
 
     Every step's ``infos[i]`` has ``distance`` (to the target, from the true state: the protocol's success
-    rule reads it), ``rotor_failed`` and ``failed_mask``. The draws of an episode (the single env's
+    rule reads it), ``rotor_failed`` and ``failed_mask`` (on the step that ends an episode, those of its last
+    step, like the terminal observation). The draws of an episode (the single env's
     ``info["scenario"]``) are in ``reset_infos[i]["scenario"]`` from the reset that starts it, and in
     ``infos[i]["scenario"]`` on the step that ends it.
 
@@ -156,10 +157,11 @@ class QuadConeSB3VecEnv(CoreOwner, VecEnv):
             infos[i]["scenario"] = self._scenarios[i]
             self._scenarios[i] = self._core.scenario(i)
             self.reset_infos[i] = {"scenario": self._scenarios[i]}
+        failed = np.where(done[:, None], d["final_failed_mask"], d["failed_mask"])  # likewise the ended one's
         for i, info in enumerate(infos):
             info["distance"] = float(distance[i])
-            info["rotor_failed"] = bool(d["rotor_failed"][i])
-            info["failed_mask"] = d["failed_mask"][i].tolist()
+            info["rotor_failed"] = bool(failed[i].any())
+            info["failed_mask"] = failed[i]
         return obs, reward.astype(np.float32), done, infos
 
     def open_loop_actions(self) -> np.ndarray:

@@ -626,10 +626,18 @@ fn same_step_autoreset_keeps_the_final_observation_apart() {
     assert_eq!(s.out.final_obs, p.out.obs);
     assert_eq!(s.out.reward, p.out.reward);
     assert_eq!(s.out.terms, p.out.terms);
-    assert_eq!(s.out.applied, p.out.applied);
-    assert!(s.out.final_info.truncated && !s.out.final_info.terminated && s.out.final_info.steps == 2);
+    // The ended episode's last step in the final info, its rates, terms and faults; the rest is the new
+    // episode's, as the reset that starts it reports it.
+    let f = &s.out.final_info;
+    assert!(f.truncated && !f.terminated && f.steps == 2);
+    assert_eq!(
+        (f.applied, f.terms, f.failed, f.fault_step),
+        (p.out.applied, p.out.terms, p.failed(), p.fault_step)
+    );
+    assert_eq!(f.distance, quadcone_gym::env::distance(c.config(), &p.state));
     plain.reset(0, true);
     assert_eq!(s.out.obs, plain.slots()[0].out.obs);
+    assert_eq!(s.out.applied, plain.slots()[0].out.applied);
     assert_eq!(s.state, plain.slots()[0].state);
 }
 

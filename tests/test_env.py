@@ -422,8 +422,9 @@ def test_vector_env_same_step_autoreset_and_lone_reset_of_a_diverged_sub_env() -
     venv._core.set_state(1, state)
     before = [venv._core.state(i) for i in (0, 2)]
     obs, rew, te, tr, info = venv.step(np.zeros((3, 8), dtype=np.float32))
-    assert te.tolist() == [False, True, False] and info["diverged"].tolist() == [False, True, False]
-    assert info["_final_obs"].tolist() == [False, True, False]
+    assert te.tolist() == [False, True, False] and info["final_info"]["diverged"].tolist() == [False, True, False]
+    assert info["_final_obs"].tolist() == info["_final_info"].tolist() == [False, True, False]
+    assert not info["diverged"].any()  # sub-env 1 reports its new episode's start, as under SyncVectorEnv
     assert np.all(np.isfinite(obs)) and np.isfinite(info["final_obs"][1]).all()
     assert info["time"][1] == 0.0 and info["time"][0] == pytest.approx(0.01)  # only sub-env 1 was reset
     for i, b in zip((0, 2), before, strict=True):

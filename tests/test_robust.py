@@ -50,7 +50,7 @@ def test_a_fault_pattern_row_fails_exactly_its_family(family: str) -> None:
             flags = obs[34:38].copy()
             assert flags.sum() == (size if at_start else 0), (family, at_start, seed)
             sc = info["scenario"]
-            failed = sorted(sc["failed_arms"])
+            failed = [k + 1 for k in np.flatnonzero(sc["fault_mask"])]
             assert len(failed) == size
             if size > 0:
                 assert sc["fault_at_start"] == at_start

@@ -19,6 +19,8 @@ from quadcone_gym.envs.quadcone import QuadConeEnv
 from quadcone_gym.envs.vector import QuadConeVectorEnv
 from quadcone_gym.sb3 import QuadConeSB3VecEnv
 
+from fixtures.infos import differences
+
 MODES = ("healthy", "rotor_loss", "fault_injection")
 FAULTS: list[dict[str, Any]] = [
     {},
@@ -141,7 +143,7 @@ def test_sb3_vec_env_infos_carry_the_distance_and_the_episode_draws() -> None:
     singles = [gym.make("QuadCone-v1", **kwargs) for _ in range(n)]
     started = [env.reset(seed=40 + i)[1]["scenario"] for i, env in enumerate(singles)]
     for i in range(n):
-        assert venv.reset_infos[i]["scenario"] == started[i]
+        assert not differences(venv.reset_infos[i]["scenario"], started[i])
     ended = 0
     for _ in range(150):
         actions = rng.uniform(-1, 1, (n, 8)).astype(np.float32)
@@ -152,9 +154,11 @@ def test_sb3_vec_env_infos_carry_the_distance_and_the_episode_draws() -> None:
             assert bool(dones[i]) == (terminated or truncated)
             if dones[i]:
                 ended += 1
-                assert infos[i]["scenario"] == started[i]  # the ended episode's draws
+                assert not differences(infos[i]["scenario"], started[i])  # the ended episode's draws
+                assert (infos[i]["failed_mask"] == info["failed_mask"]).all()  # and its last step's faults
                 started[i] = env.reset()[1]["scenario"]
-                assert venv.reset_infos[i]["scenario"] == started[i] != infos[i]["scenario"]
+                assert not differences(venv.reset_infos[i]["scenario"], started[i])
+                assert differences(started[i], infos[i]["scenario"])
             else:
                 assert "scenario" not in infos[i]
     assert ended >= n
@@ -167,12 +171,14 @@ def test_reset_info_has_the_episode_draws() -> None:
     nominal = _core.default_params()
     assert abs(s["mass"] / nominal["mass"] - 1) <= 0.15 and s["mass"] != nominal["mass"]
     assert 0.01 <= s["cone_motor_tau"] <= 0.05 and 0.01 <= s["rotor_motor_tau"] <= 0.05
-    assert set(s["failed_arms"]) <= {1, 2, 3, 4}
-    assert len(s["gusts"]) == 2 and all(np.linalg.norm(g[2]) <= 0.5 * s["mass"] * 9.8 for g in s["gusts"])
+    assert s["fault_mask"].shape == (4,) and s["fault_mask"].dtype == bool
+    assert s["gust_onset"].shape == s["gust_duration"].shape == (2,) and (s["gust_duration"] > 0).all()
+    assert s["gust_force"].shape == s["gust_moment"].shape == (2, 3)
+    assert (np.linalg.norm(s["gust_force"], axis=1) <= 0.5 * s["mass"] * 9.8).all()
     _, again = env.reset(seed=5)
-    assert again["scenario"] == s
+    assert not differences(again["scenario"], s)
     _, other = env.reset(seed=6)
-    assert other["scenario"] != s
+    assert differences(other["scenario"], s)
 
 
 def test_keyword_errors_name_the_argument() -> None:
@@ -241,27 +247,28 @@ def test_vector_env_infos_carry_each_new_episodes_draws() -> None:
     assert infos["_scenario"].all()
     for i in range(n):
         _, single = gym.make("QuadCone-v1", fault_window=(0.01, 0.04)).reset(seed=40 + i)
-        assert infos["scenario"][i] == single["scenario"]
+        row = {k: np.asarray(v[i]) for k, v in infos["scenario"].items() if not k.startswith("_")}
+        assert not differences(row, {k: np.asarray(v) for k, v in single["scenario"].items()})
     seen = 0
     for _ in range(12):
         _, _, _, _, infos = vec.step(np.zeros((n, 8), dtype=np.float32))
         if "scenario" in infos:
-            for i in np.flatnonzero(infos["_scenario"]):
-                assert infos["scenario"][i]["mass"] > 0
-                seen += 1
+            started = infos["_scenario"]
+            assert (infos["scenario"]["mass"][started] > 0).all() and (infos["scenario"]["mass"][~started] == 0).all()
+            seen += int(started.sum())
     assert seen >= n, "the autoresets' draws were not reported"
 
 
 def test_the_fault_mask_and_the_failed_arms_keep_one_name_and_one_shape_each() -> None:
     """`failed_rotors` is the keyword; the mask of failed rotor motors is `failed_mask` (4 bools per env)
-    in every info and the core; the episode's arms are `scenario["failed_arms"]` (arm numbers)."""
+    in every info and the core, as is the episode's `scenario["fault_mask"]`."""
     mask = [True, False, True, False]
     env = QuadConeEnv(preset="v1", mode="rotor_loss", failed_rotors=[1, 3])
     _, info = env.reset(seed=0)
-    assert info["scenario"]["failed_arms"] == [1, 3] and "failed_rotors" not in info["scenario"]
-    assert info["failed_mask"] == mask and "failed_rotors" not in info
+    assert info["scenario"]["fault_mask"].tolist() == mask and "failed_rotors" not in info["scenario"]
+    assert info["failed_mask"].tolist() == mask and "failed_rotors" not in info
     info = env.step(np.zeros(8, np.float32))[4]
-    assert info["failed_mask"] == mask and env._core.failed_mask(0) == mask
+    assert info["failed_mask"].tolist() == mask and env._core.failed_mask(0) == mask
     vec = QuadConeVectorEnv(3, preset="v1", mode="rotor_loss", failed_rotors=[2])
     vec.reset(seed=0)
     infos = vec.step(np.zeros((3, 8), np.float32))[4]
@@ -269,4 +276,4 @@ def test_the_fault_mask_and_the_failed_arms_keep_one_name_and_one_shape_each() -
     sb3 = QuadConeSB3VecEnv(2, preset="v1", mode="rotor_loss", failed_rotors=[4])
     sb3.reset()
     sb3.step_async(np.zeros((2, 8), np.float32))
-    assert [i["failed_mask"] for i in sb3.step_wait()[3]] == [[False, False, False, True]] * 2
+    assert [i["failed_mask"].tolist() for i in sb3.step_wait()[3]] == [[False, False, False, True]] * 2

@@ -245,10 +245,14 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     or θ̇_c for failed rotors). `reset(options={"perturb": False})` gives the nominal start exactly (at
     the target, level, at rest, phase 0). Then the episode's scenario is drawn, each part only when it
     is switched on: the fault pattern, the vehicle's parameters, the motor time constants, the sensor
-    bias, the wind and the gusts, the delays. They are in `info["scenario"]` after `reset`
-    (`action_delay` and `observation_delay` in physics steps, like the keywords); its `failed_arms` lists
-    the arm numbers whose rotor motor fails in the episode. At every step `info["failed_mask"]` (4 bools,
-    arms 1-4) says which rotor motors have failed so far and `info["rotor_failed"]` whether any has.
+    bias, the wind and the gusts, the delays. They are in `info["scenario"]` after `reset`, every entry of
+    a fixed shape (`action_delay` and `observation_delay` in physics steps, like the keywords): its
+    `fault_mask` (4 bools, arms 1-4) says whose rotor motor fails in the episode, and the gusts are
+    `gust_onset`, `gust_duration` (shape (gusts,)), `gust_force` and `gust_moment` (gusts, 3), padded to
+    the configured count `gusts` (an absent gust has duration 0). At every step `info["failed_mask"]`
+    (4 bools, arms 1-4) says which rotor motors have failed so far and `info["rotor_failed"]` whether any
+    has. A vector env's infos are those gymnasium's SyncVectorEnv builds from these: arrays with `_key`
+    masks.
 
     ## Episode End
     Termination: the distance to the target exceeds `terminate_distance` (default 2 m), or the state

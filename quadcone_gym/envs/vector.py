@@ -33,26 +33,60 @@ _AUTORESET = {
 }
 
 
-def vector_infos(d: dict[str, Any], control_dt: float, with_terms: bool = True) -> dict[str, Any]:
-    """The per-env details of the last step (``core.details()``) as Gymnasium vector infos (arrays with
-    ``_key`` masks)."""
-    n = len(d["diverged"])
-    infos: dict[str, Any] = {
-        "applied_rates": d["applied_rates"],
-        "rotor_failed": d["rotor_failed"],
-        "failed_mask": d["failed_mask"],
-        "fault_time": d["fault_time"],
-        "diverged": d["diverged"],
-        "distance": d["distance"],
-        "time": d["elapsed_steps"] * control_dt,
-    }
-    if with_terms:
-        terms = d["reward_terms"]
-        infos["reward_terms"] = {k: terms[:, j] for j, k in enumerate(_core.REWARD_TERMS)}
-        infos["_reward_terms"] = np.ones(n, dtype=bool)
-    for key in list(infos):
-        if not key.startswith("_") and key != "reward_terms":
-            infos["_" + key] = np.ones(n, dtype=bool)
+def _masked(values: dict[str, Any], mask: NDArray[np.bool_]) -> dict[str, Any]:
+    """``values`` (arrays with one row per sub-env, or dicts of them) as Gymnasium's vector envs report the
+    entries of some sub-envs' infos: the rows outside ``mask`` zero, each entry beside its ``_key`` mask."""
+    out: dict[str, Any] = {}
+    every = bool(mask.all())
+    for key, v in values.items():
+        if isinstance(v, dict):
+            out[key] = _masked(v, mask)
+        elif every:
+            out[key] = v
+        else:
+            out[key] = np.where(mask.reshape(-1, *([1] * (v.ndim - 1))), v, np.zeros((), v.dtype))
+        out["_" + key] = mask.copy()
+    return out
+
+
+def _step_entries(applied: Any, failed: Any, fault_time: Any, diverged: Any, distance: Any, steps: Any,
+                  control_dt: float) -> dict[str, Any]:
+    """The entries every info of the single env has (`QuadConeEnv`'s reset and step), one row per sub-env."""
+    return {"applied_rates": applied, "rotor_failed": failed.any(axis=1), "failed_mask": failed,
+            "fault_time": fault_time, "diverged": diverged, "distance": distance, "time": steps * control_dt}
+
+
+def _terms(terms: NDArray[np.float64]) -> dict[str, Any]:
+    return {k: terms[:, j] for j, k in enumerate(_core.REWARD_TERMS)}
+
+
+def vector_infos(d: dict[str, Any], control_dt: float, stepped: NDArray[np.bool_],
+                 started: NDArray[np.bool_] | None = None, scenarios: dict[str, Any] | None = None,
+                 done: NDArray[np.bool_] | None = None) -> dict[str, Any]:
+    """The per-env details of the last step or reset (``core.details()``) as the infos Gymnasium's
+    SyncVectorEnv and AsyncVectorEnv build from single `QuadConeEnv`s, key for key, shape for shape and
+    value for value: the sub-envs of ``stepped`` report a step's info (with ``reward_terms``), those of
+    ``started`` a reset's (with ``scenario``, the dict of arrays ``core.scenarios(started)``), and those of
+    ``done`` (same-step autoreset) the ended episode's last observation and step info in ``final_obs`` and
+    ``final_info``. Every entry is an array of a fixed shape with its ``_key`` mask; rows outside the mask
+    are zero."""
+    present = stepped if started is None else stepped | started
+    infos = _masked(_step_entries(d["applied_rates"], d["failed_mask"], d["fault_time"], d["diverged"],
+                                  d["distance"], d["elapsed_steps"], control_dt), present)
+    if stepped.any():
+        infos.update(_masked({"reward_terms": _terms(d["reward_terms"])}, stepped))
+    if started is not None and started.any():
+        infos.update(_masked({"scenario": scenarios}, started))
+    if done is not None and done.any():
+        final = _step_entries(d["final_applied_rates"], d["final_failed_mask"], d["final_fault_time"],
+                              d["final_diverged"], d["final_distance"], d["final_elapsed_steps"], control_dt)
+        final["reward_terms"] = _terms(d["final_reward_terms"])
+        # Gymnasium keeps the final observations unbatched: an object array, None outside ``done``.
+        final_obs = np.full(len(done), None, dtype=object)
+        for i in np.flatnonzero(done):
+            final_obs[i] = d["final_observation"][i]
+        infos.update({"final_obs": final_obs, "_final_obs": done.copy()})
+        infos.update(_masked({"final_info": final}, done))
     return infos
 
 
@@ -65,7 +99,8 @@ class QuadConeVectorEnv(CoreOwner, VectorEnv[NDArray[np.float32], NDArray[np.flo
     Autoreset: ``autoreset_mode`` is Gymnasium's ``NEXT_STEP`` by default: the step after a sub-env
     terminates or truncates resets it, ignores its action and returns its first observation with
     reward 0. ``SAME_STEP`` resets at once and puts the terminal observation in
-    ``info["final_obs"]`` and its details in ``info["final_info"]``. Episodes are truncated after
+    ``info["final_obs"]`` and its step info in ``info["final_info"]``. The infos are those SyncVectorEnv
+    builds from single envs (`vector_infos`): fixed-shape arrays with ``_key`` masks. Episodes are truncated after
     ``max_episode_steps`` (default 1000). With ``num_threads`` > 1 the sub-envs are split across worker
     threads (for 64 envs or more).
 
@@ -150,19 +185,9 @@ class QuadConeVectorEnv(CoreOwner, VectorEnv[NDArray[np.float32], NDArray[np.flo
         self._seeded = True
         self._unreset[mask] = False
         obs, _, _, _ = self._core.outputs()
-        infos = vector_infos(self._core.details(), self._control_dt, with_terms=False)
-        self._add_scenarios(infos, mask)
+        infos = vector_infos(self._core.details(), self._control_dt, np.zeros(n, dtype=bool), mask,
+                             self._core.scenarios(mask))
         return obs, infos
-
-    def _add_scenarios(self, infos: dict[str, Any], mask: NDArray[np.bool_]) -> None:
-        """The episode draws (``core.scenario(i)``, as in the single env's reset info) of the sub-envs that
-        have just started an episode, as ``infos["scenario"]`` (an object array) with its ``_scenario``
-        mask."""
-        scenario = np.full(self.num_envs, None, dtype=object)
-        for i in np.flatnonzero(mask):
-            scenario[i] = self._core.scenario(int(i))
-        infos["scenario"] = scenario
-        infos["_scenario"] = mask
 
     def step(self, actions: Any) -> tuple[NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_],
                                           NDArray[np.bool_], dict[str, Any]]:
@@ -179,22 +204,13 @@ class QuadConeVectorEnv(CoreOwner, VectorEnv[NDArray[np.float32], NDArray[np.flo
         a = as_action("actions", actions, (self.num_envs, 8))
         obs, reward, terminated, truncated = self._core.step(a, self._autoreset)
         d = self._core.details()
-        infos = vector_infos(d, self._control_dt)
-        if d["reset"].any():
-            self._add_scenarios(infos, d["reset"])
-        if self._autoreset == "same_step":
-            done = d["reset"] & (terminated | truncated)
-            if done.any():
-                final_obs = np.full(self.num_envs, None, dtype=object)
-                for i in np.flatnonzero(done):
-                    final_obs[i] = d["final_observation"][i]
-                infos["final_obs"] = final_obs
-                infos["_final_obs"] = done
-                infos["final_info"] = {
-                    "diverged": d["final_diverged"], "_diverged": done,
-                    "elapsed_steps": d["final_elapsed_steps"], "_elapsed_steps": done,
-                }
-                infos["_final_info"] = done
+        started = d["reset"]
+        if not started.any():
+            return obs, reward, terminated, truncated, vector_infos(d, self._control_dt, ~started)
+        # Sub-envs reset by the autoreset report their new episode's reset info, as under SyncVectorEnv;
+        # with same-step autoreset, also the episode they ended.
+        done = started if self._autoreset == "same_step" else None
+        infos = vector_infos(d, self._control_dt, ~started, started, self._core.scenarios(started), done)
         return obs, reward, terminated, truncated, infos
 
     def open_loop_actions(self) -> NDArray[np.float32]:

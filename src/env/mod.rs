@@ -326,6 +326,10 @@ fn step_slot(cfg: &EnvConfig, model: &Model, slot: &mut Slot, action: &[f32; ACT
             diverged: kept.diverged,
             steps: slot.steps,
             distance: distance(cfg, &slot.state),
+            applied: kept.applied,
+            terms: kept.terms,
+            failed: slot.failed(),
+            fault_step: slot.fault_step,
         };
         reset_slot(cfg, model, slot, true);
         let out = &mut slot.out;
@@ -335,8 +339,6 @@ fn step_slot(cfg: &EnvConfig, model: &Model, slot: &mut Slot, action: &[f32; ACT
         out.terms = kept.terms;
         out.terminated = kept.terminated;
         out.truncated = kept.truncated;
-        out.diverged = kept.diverged;
-        out.applied = kept.applied;
         out.reset = true;
     }
 }

@@ -46,6 +46,16 @@ pub struct FinalInfo {
     /// without it reads 0; kept as its bits, like every float of a snapshot, so that it round-trips exactly).
     #[serde(default, with = "f64_bits")]
     pub distance: f64,
+    /// The motor rates applied in the episode's last step [rad/s] and its reward terms (both as bits).
+    #[serde(default, with = "f64_array_bits")]
+    pub applied: [f64; 8],
+    #[serde(default, with = "f64_array_bits")]
+    pub terms: [f64; N_TERMS],
+    /// Which rotor motors had failed by the episode's end, and the control step at which its fault struck.
+    #[serde(default)]
+    pub failed: [bool; 4],
+    #[serde(default)]
+    pub fault_step: Option<u32>,
 }
 
 /// Serde of an `f64` as its bits: exact, and any value (JSON has no NaN or infinity).
@@ -58,6 +68,25 @@ mod f64_bits {
 
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
         u64::deserialize(d).map(f64::from_bits)
+    }
+}
+
+/// Serde of an `[f64; N]` as the bits of its entries.
+mod f64_array_bits {
+    use serde::de::Error;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer, const N: usize>(v: &[f64; N], s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(v.iter().map(|x| x.to_bits()))
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<[f64; N], D::Error> {
+        let v = Vec::<u64>::deserialize(d)?;
+        let n = v.len();
+        let a: [u64; N] = v
+            .try_into()
+            .map_err(|_| D::Error::invalid_length(n, &format!("{N} floats").as_str()))?;
+        Ok(a.map(f64::from_bits))
     }
 }
 

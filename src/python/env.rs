@@ -312,6 +312,20 @@ impl EnvCoreHandle {
             "final_distance",
             PyArray1::from_iter(py, s.iter().map(|x| x.out.final_info.distance)),
         )?;
+        d.set_item(
+            "final_applied_rates",
+            rows(py, s.iter().map(|x| x.out.final_info.applied), n),
+        )?;
+        d.set_item(
+            "final_reward_terms",
+            rows::<N_TERMS>(py, s.iter().map(|x| x.out.final_info.terms), n),
+        )?;
+        let failed: Vec<bool> = s.iter().flat_map(|x| x.out.final_info.failed).collect();
+        d.set_item("final_failed_mask", PyArray1::from_vec(py, failed).reshape([n, 4])?)?;
+        d.set_item(
+            "final_fault_time",
+            PyArray1::from_iter(py, s.iter().map(|x| step_time(x.out.final_info.fault_step, dtc))),
+        )?;
         Ok(d)
     }
 
@@ -327,44 +341,71 @@ impl EnvCoreHandle {
         Ok(self.core.slots()[i].failed())
     }
 
-    /// The draws of environment `i`'s episode: its parameters, fault pattern and instant, sensor bias,
-    /// wind and gusts, and its actuation and observation delays (in physics steps, like the keywords).
+    /// The draws of environment `i`'s episode, every entry of a fixed shape: its parameters, which rotor
+    /// motors fail (`fault_mask`, arms 1-4) and when, the sensor bias, the wind, the gusts (padded to the
+    /// configured count: an absent gust has duration 0) and the actuation and observation delays (in
+    /// physics steps, like the keywords).
     fn scenario<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyDict>> {
         self.check_index(i)?;
-        let s = &self.core.slots()[i];
         let d = PyDict::new(py);
-        let p = &s.params;
-        d.set_item("mass", p.mass)?;
-        d.set_item("body_inertia", p.body_inertia.to_vec())?;
-        d.set_item("k_f", p.k_f)?;
-        d.set_item("k_m", p.k_m)?;
-        d.set_item("arm_length", p.arm_length)?;
-        d.set_item("cone_motor_tau", p.cone_motor_tau)?;
-        d.set_item("rotor_motor_tau", p.rotor_motor_tau)?;
-        let arms: Vec<usize> = (0..4).filter(|k| s.faults.pending[*k]).map(|k| k + 1).collect();
-        d.set_item("failed_arms", arms)?;
-        let faulty = s.faults.pending.iter().any(|f| *f);
-        d.set_item("fault_at_start", faulty && s.fault_step.is_none())?;
-        d.set_item("fault_time", fault_time(s, self.core.config().control_dt()))?;
-        d.set_item("sensor_bias", s.bias.to_vec())?;
-        d.set_item("wind", s.weather.wind.as_slice().to_vec())?;
-        let gusts: Vec<(f64, f64, Vec<f64>, Vec<f64>)> = s
-            .weather
-            .gusts
-            .iter()
-            .filter(|g| g.duration > 0.0)
-            .map(|g| {
-                (
-                    g.onset,
-                    g.duration,
-                    g.force.as_slice().to_vec(),
-                    g.moment.as_slice().to_vec(),
-                )
-            })
-            .collect();
-        d.set_item("gusts", gusts)?;
-        d.set_item("action_delay", s.delays.action)?;
-        d.set_item("observation_delay", s.delays.observation)?;
+        for (name, shape, column) in self.draws(i) {
+            match (column, shape.is_empty()) {
+                (Column::Float(v), true) => d.set_item(name, v[0])?,
+                (Column::Float(v), false) => d.set_item(name, PyArray1::from_vec(py, v).reshape(shape)?)?,
+                (Column::Bool(v), true) => d.set_item(name, v[0])?,
+                (Column::Bool(v), false) => d.set_item(name, PyArray1::from_vec(py, v).reshape(shape)?)?,
+                (Column::Int(v), _) => d.set_item(name, v)?,
+            }
+        }
+        Ok(d)
+    }
+
+    /// The draws of the environments of `mask` as one dict of arrays, each of shape (N, ...) and zero
+    /// in the rows outside `mask`: what gymnasium's vector envs build from the single envs' dicts.
+    fn scenarios<'py>(&self, py: Python<'py>, mask: PyReadonlyArray1<'_, bool>) -> PyResult<Bound<'py, PyDict>> {
+        let n = self.core.len();
+        check_shape("mask", mask.shape(), &[n])?;
+        let mask = mask
+            .as_slice()
+            .map_err(|_| PyValueError::new_err("mask must be C-contiguous"))?;
+        let rows: Vec<_> = (0..n).map(|i| mask[i].then(|| self.draws(i))).collect();
+        let d = PyDict::new(py);
+        for (k, (name, shape, column)) in self.draws(0).into_iter().enumerate() {
+            let batched: Vec<usize> = std::iter::once(n).chain(shape).collect();
+            let entry = |r: &Option<Vec<Draw>>| r.as_ref().map(|r| r[k].2.clone());
+            match column {
+                Column::Float(v) => {
+                    let flat: Vec<f64> = rows
+                        .iter()
+                        .flat_map(|r| match entry(r) {
+                            Some(Column::Float(x)) => x,
+                            _ => vec![0.0; v.len()],
+                        })
+                        .collect();
+                    d.set_item(name, PyArray1::from_vec(py, flat).reshape(batched)?)?;
+                }
+                Column::Bool(v) => {
+                    let flat: Vec<bool> = rows
+                        .iter()
+                        .flat_map(|r| match entry(r) {
+                            Some(Column::Bool(x)) => x,
+                            _ => vec![false; v.len()],
+                        })
+                        .collect();
+                    d.set_item(name, PyArray1::from_vec(py, flat).reshape(batched)?)?;
+                }
+                Column::Int(_) => {
+                    let flat: Vec<i64> = rows
+                        .iter()
+                        .map(|r| match entry(r) {
+                            Some(Column::Int(x)) => x,
+                            _ => 0,
+                        })
+                        .collect();
+                    d.set_item(name, PyArray1::from_vec(py, flat))?;
+                }
+            }
+        }
         Ok(d)
     }
 
@@ -443,10 +484,77 @@ impl EnvCoreHandle {
 
 /// The drawn fault instant [s], or −1 when the episode has none (healthy, or faults from the start).
 fn fault_time(s: &Slot, dtc: f64) -> f64 {
-    s.fault_step.map_or(-1.0, |k| k as f64 * dtc)
+    step_time(s.fault_step, dtc)
 }
 
+/// The time of a control step [s], -1 for none (no fault scheduled).
+fn step_time(step: Option<u32>, dtc: f64) -> f64 {
+    step.map_or(-1.0, |k| k as f64 * dtc)
+}
+
+/// One entry of an episode's draws: floats and bools of a fixed shape, or an int.
+#[derive(Clone)]
+enum Column {
+    Float(Vec<f64>),
+    Bool(Vec<bool>),
+    Int(i64),
+}
+
+/// An entry's name, its shape (empty for a scalar) and its values.
+type Draw = (&'static str, Vec<usize>, Column);
+
 impl EnvCoreHandle {
+    /// Environment `i`'s draws (see `scenario`), in their order.
+    fn draws(&self, i: usize) -> Vec<Draw> {
+        let s = &self.core.slots()[i];
+        let cfg = self.core.config();
+        let p = &s.params;
+        let g = cfg.disturbances.gusts;
+        let gusts = &s.weather.gusts[..g];
+        let scalar = |v: f64| (vec![], Column::Float(vec![v]));
+        let vector = |v: Vec<f64>, shape: Vec<usize>| (shape, Column::Float(v));
+        let faulty = s.faults.pending.iter().any(|f| *f);
+        let entries: Vec<(&'static str, (Vec<usize>, Column))> = vec![
+            ("mass", scalar(p.mass)),
+            ("body_inertia", vector(p.body_inertia.to_vec(), vec![3])),
+            ("k_f", scalar(p.k_f)),
+            ("k_m", scalar(p.k_m)),
+            ("arm_length", scalar(p.arm_length)),
+            ("cone_motor_tau", scalar(p.cone_motor_tau)),
+            ("rotor_motor_tau", scalar(p.rotor_motor_tau)),
+            ("fault_mask", (vec![4], Column::Bool(s.faults.pending.to_vec()))),
+            (
+                "fault_at_start",
+                (vec![], Column::Bool(vec![faulty && s.fault_step.is_none()])),
+            ),
+            ("fault_time", scalar(fault_time(s, cfg.control_dt()))),
+            ("sensor_bias", vector(s.bias.to_vec(), vec![s.bias.len()])),
+            ("wind", vector(s.weather.wind.as_slice().to_vec(), vec![3])),
+            ("gust_onset", vector(gusts.iter().map(|x| x.onset).collect(), vec![g])),
+            (
+                "gust_duration",
+                vector(gusts.iter().map(|x| x.duration).collect(), vec![g]),
+            ),
+            (
+                "gust_force",
+                vector(
+                    gusts.iter().flat_map(|x| x.force.as_slice().to_vec()).collect(),
+                    vec![g, 3],
+                ),
+            ),
+            (
+                "gust_moment",
+                vector(
+                    gusts.iter().flat_map(|x| x.moment.as_slice().to_vec()).collect(),
+                    vec![g, 3],
+                ),
+            ),
+            ("action_delay", (vec![], Column::Int(s.delays.action as i64))),
+            ("observation_delay", (vec![], Column::Int(s.delays.observation as i64))),
+        ];
+        entries.into_iter().map(|(name, (shape, c))| (name, shape, c)).collect()
+    }
+
     fn check_index(&self, i: usize) -> PyResult<()> {
         if i >= self.core.len() {
             return Err(PyIndexError::new_err(format!(
@@ -485,7 +593,7 @@ impl EnvCoreHandle {
         let d = PyDict::new(py);
         d.set_item(intern!(py, "applied_rates"), PyArray1::from_slice(py, &out.applied))?;
         d.set_item(intern!(py, "rotor_failed"), slot.any_failed())?;
-        d.set_item(intern!(py, "failed_mask"), slot.failed())?;
+        d.set_item(intern!(py, "failed_mask"), PyArray1::from_slice(py, &slot.failed()))?;
         d.set_item(intern!(py, "fault_time"), fault_time(slot, cfg.control_dt()))?;
         d.set_item(intern!(py, "diverged"), out.diverged)?;
         d.set_item(intern!(py, "distance"), distance)?;
