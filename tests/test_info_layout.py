@@ -25,6 +25,16 @@ FAULTS: dict[str, dict[str, Any]] = {
 }
 
 
+@pytest.fixture(autouse=True)
+def gymnasium_time_limit(monkeypatch: pytest.MonkeyPatch) -> None:
+    """rl_zoo3, once imported anywhere in the process, replaces gymnasium's TimeLimit by one that adds
+    ``info["TimeLimit.truncated"]``: the single envs here get gymnasium's own."""
+    cls = gym.wrappers.TimeLimit
+    while cls.__module__ != "gymnasium.wrappers.common":
+        cls = cls.__base__
+    monkeypatch.setattr(gym.wrappers, "TimeLimit", cls)
+
+
 def settings(mode: str, faults: str) -> dict[str, Any]:
     # Short episodes and a distance limit inside the start's spread, so that episodes end by truncation and by
     # termination, some sub-envs while the others fly on; the fault window fits the episode.
@@ -46,9 +56,12 @@ def run(venv: gym.vector.VectorEnv, seed: int) -> list[tuple[Any, ...]]:
 def test_native_sync_and_async_vector_infos_are_identical(mode: str, faults: str, autoreset: AutoresetMode) -> None:
     kwargs = settings(mode, faults)
     native = run(QuadConeVectorEnv(N, preset="v1", autoreset_mode=autoreset, max_episode_steps=EPISODE, **kwargs), 7)
-    fns = [lambda: gym.make("QuadCone-v1", max_episode_steps=EPISODE, **kwargs)] * N
+    # "module:id" makes gym.make import the package, which a forkserver worker has not imported.
+    fns = [lambda: gym.make("quadcone_gym:QuadCone-v1", max_episode_steps=EPISODE, **kwargs)] * N
     staggered = 0
-    for other in (SyncVectorEnv(fns, autoreset_mode=autoreset), AsyncVectorEnv(fns, autoreset_mode=autoreset)):
+    # forkserver: a forked worker of a process that has started torch's or Ray's threads can deadlock.
+    async_env = AsyncVectorEnv(fns, autoreset_mode=autoreset, context="forkserver")
+    for other in (SyncVectorEnv(fns, autoreset_mode=autoreset), async_env):
         name = type(other).__name__
         for t, (mine, theirs) in enumerate(zip(native, run(other, 7), strict=True)):
             for a, b in zip(mine[:-1], theirs[:-1], strict=True):  # obs, reward, terminated, truncated
