@@ -17,7 +17,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyList;
 
 /// The test files (and the deselection of tests that start another Python process, whose interpreter
-/// would be this binary).
+/// would be this binary); `-m ""` keeps the tests marked slow, which pyproject.toml's addopts leaves out.
 const TESTS: &[&str] = &[
     "tests/test_sim.py",
     "tests/test_env.py",
@@ -27,6 +27,8 @@ const TESTS: &[&str] = &[
     "tests/test_v0_frozen.py",
     "-k",
     "not human_rendering and not memory_error",
+    "-m",
+    "",
 ];
 
 #[test]

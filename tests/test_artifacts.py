@@ -102,6 +102,7 @@ def test_naming_rule() -> None:
     assert vecnormalize_path(Path("x/model.zip")) == Path("x/vecnormalize.pkl")
 
 
+@pytest.mark.slow
 def test_committed_models_load_with_their_statistics() -> None:
     for mode in ("healthy", "rotor_loss", "fault_injection"):
         loaded = artifacts.load(ROOT / "models" / mode / "model.zip", QuadConeSB3VecEnv(1))
@@ -201,6 +202,7 @@ def test_record_statistics_adds_the_checksum_and_keeps_every_entry(tmp_path: Pat
     assert r.returncode == 2 and len(r.stderr.splitlines()) == 1 and "already records" in r.stderr, r.stderr
 
 
+@pytest.mark.slow
 def test_checkpoint_and_final_model_with_the_same_weights_evaluate_identically(tiny_run: Path,
                                                                                tmp_path: Path) -> None:
     final = tiny_run / "model.zip"
@@ -225,6 +227,7 @@ def test_checkpoint_and_final_model_with_the_same_weights_evaluate_identically(t
     assert row_raw["episodes"] != row_checkpoint["episodes"]
 
 
+@pytest.mark.slow
 def test_checkpoint_without_its_statistics_is_refused_naming_the_file(
         tiny_run: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     lone = tmp_path / "ppo_rotor_loss_512_steps.zip"
@@ -250,6 +253,7 @@ def test_checkpoint_without_its_statistics_is_refused_naming_the_file(
     assert expected in err and "--fresh-statistics" in err
 
 
+@pytest.mark.slow
 def test_fine_tuning_from_a_checkpoint_continues_its_statistics(tiny_run: Path, tmp_path: Path) -> None:
     checkpoint = tiny_run / "checkpoints" / "ppo_rotor_loss_512_steps.zip"
     with open(artifacts.stats_path(checkpoint), "rb") as f:
@@ -317,6 +321,7 @@ def test_a_v0_model_on_a_v1_env_is_refused_with_both_shapes() -> None:
     assert f"shape {v0.observation_space.shape}" in message and f"shape {v1.observation_space.shape}" in message
 
 
+@pytest.mark.slow
 def test_statistics_saved_with_another_policy_are_refused(tiny_run: Path, tmp_path: Path) -> None:
     # A kill between the two renames of a save, or a hand copy, can put foreign statistics beside a policy.
     shutil.copy(tiny_run / "checkpoints" / "ppo_rotor_loss_512_steps.zip", tmp_path / "model.zip")
@@ -355,6 +360,7 @@ def leftovers(directory: Path) -> list[str]:
     return sorted(p.name for p in directory.iterdir() if p.name.endswith(".tmp"))
 
 
+@pytest.mark.slow
 def test_failed_writes_leave_the_old_files_intact(tiny_run: Path, tmp_path: Path,
                                                   monkeypatch: pytest.MonkeyPatch) -> None:
     for name in ("model.zip", "vecnormalize.pkl"):
@@ -451,6 +457,7 @@ N_ENVS = 4
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL], ids=lambda s: s.name)
+@pytest.mark.slow
 def test_interrupted_training_resumes_to_its_budget(sig: signal.Signals, tmp_path: Path) -> None:
     out = tmp_path / "run"
     proc = subprocess.Popen(train_command(tiny_hyperparams(tmp_path), out, BUDGET, "--checkpoint-freq", "1024",
@@ -505,6 +512,7 @@ def test_interrupted_training_resumes_to_its_budget(sig: signal.Signals, tmp_pat
     assert row["training_command"] == record["commands"]
 
 
+@pytest.mark.slow
 def test_resume_refuses_a_finished_run_and_other_settings(tiny_run: Path, capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit):
         ppo_cli.main(["--resume", str(tiny_run)])
@@ -520,6 +528,7 @@ def test_resume_refuses_a_finished_run_and_other_settings(tiny_run: Path, capsys
     assert "--fresh-statistics only applies to --init-model" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_ctrl_c_during_the_quickstart_saves_the_run(tmp_path: Path) -> None:
     # Ctrl-C in a terminal signals the whole foreground process group: the quickstart and its train.py.
     # The quickstart waits for train.py to save instead of killing it.

@@ -17,9 +17,11 @@ ROOT = Path(__file__).resolve().parents[1]
 SEEDS = [1000, 1001, 1002, 1003, 1004]
 
 
-@pytest.mark.parametrize(("mode", "controller"), [("rotor_loss", "ppo"), ("rotor_loss", "open_loop"),
-                                                  ("fault_injection", "ppo"), ("fault_injection", "open_loop"),
-                                                  ("healthy", "zero")])
+# The PPO cases fly the committed policy through the episodes twice, batched and one episode at a time: seconds each.
+@pytest.mark.parametrize(("mode", "controller"), [pytest.param("rotor_loss", "ppo", marks=pytest.mark.slow),
+                                                  ("rotor_loss", "open_loop"),
+                                                  pytest.param("fault_injection", "ppo", marks=pytest.mark.slow),
+                                                  ("fault_injection", "open_loop"), ("healthy", "zero")])
 def test_batched_evaluation_is_the_sequential_one_bitwise(mode: str, controller: str) -> None:
     policy = {"ppo": lambda: evaluation.PPOPolicy(ROOT / "models" / mode / "model.zip"),
               "open_loop": lambda: evaluation.open_loop_policy, "zero": lambda: evaluation.zero_policy}[controller]()

@@ -10,6 +10,9 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
+# Each case runs a script in a new Python process (train.py loads torch first).
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).resolve().parents[1]
 
 

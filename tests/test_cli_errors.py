@@ -21,6 +21,9 @@ pytest.importorskip("stable_baselines3")
 
 from test_artifacts import TINY_YAML  # 4 envs x 64 steps: a rollout of 256 steps
 
+# Each case runs a script in a new Python process (train.py loads torch first); a short training run is shared.
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = ROOT / "models"
 

@@ -10,6 +10,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -24,6 +26,7 @@ def test_the_package_imports_from_the_clone_root() -> None:
     assert Path(r.stdout.strip()).resolve() == ROOT / "quadcone_gym" / "__init__.py"
 
 
+@pytest.mark.slow
 def test_the_figures_command_runs_from_the_clone_root(tmp_path: Path) -> None:
     r = run_at_root("-m", "quadcone_gym.paper", "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr

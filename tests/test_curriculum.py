@@ -83,6 +83,7 @@ def tiny_ppo(env: object, seed: int = 0) -> PPO:
                policy_kwargs={"net_arch": [16]})
 
 
+@pytest.mark.slow
 def test_curriculum_switches_at_the_first_update_boundary_past_its_step() -> None:
     """4 envs x 64 steps per rollout: a phase from step 300 starts with the rollout at step 512, rebuilds
     the env under VecNormalize, VecMonitor and ActionRatePenalty, and reseeds it away from 1000-1099."""
@@ -107,6 +108,7 @@ def test_curriculum_switches_at_the_first_update_boundary_past_its_step() -> Non
     assert all(0.045 <= t <= 0.05 for t in lags(base._core, 4))
 
 
+@pytest.mark.slow
 def test_curriculum_runs_are_reproducible_and_the_phase_changes_them() -> None:
     def run(phases: list[dict[str, object]]) -> np.ndarray:
         base = QuadConeSB3VecEnv(4, preset="v1")

@@ -469,6 +469,7 @@ def test_sb3_vec_env_reset_without_seed_continues_the_streams() -> None:
     np.testing.assert_array_equal(second[0], s_second)
 
 
+@pytest.mark.slow
 def test_human_rendering_without_a_screen_leaves_the_process_usable(tmp_path) -> None:  # type: ignore[no-untyped-def]
     pytest.importorskip("pygame")
     pytest.importorskip("torch")

@@ -55,12 +55,14 @@ def sb3_result() -> Evaluation:
     return evaluate(MODEL, mode="rotor_loss", seeds=protocol.protocol_seeds(EPISODES))
 
 
+@pytest.mark.slow
 def test_evaluate_gives_the_figures_of_the_script(script_row: dict, sb3_result: Evaluation) -> None:
     assert sb3_result.records() == script_row["episodes"]  # every field of every episode, exactly
     assert {k: script_row[k] for k in sb3_result.summary} == sb3_result.summary
     assert all(e.success for e in sb3_result.episodes)
 
 
+@pytest.mark.slow
 def test_a_plain_callable_is_a_policy(sb3_result: Evaluation) -> None:
     ppo = evaluation.PPOPolicy(MODEL)
     assert isinstance(ppo, Policy)
@@ -77,6 +79,7 @@ def test_a_callable_of_the_wrong_shape_is_refused() -> None:
         evaluate(lambda obs: np.zeros((len(obs), 4)), seeds=[1000, 1001, 1002])
 
 
+@pytest.mark.slow
 def test_the_onnx_export_flies_like_the_sb3_model(tmp_path: Path, sb3_result: Evaluation) -> None:
     pytest.importorskip("onnx")
     pytest.importorskip("onnxruntime")

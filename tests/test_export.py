@@ -35,6 +35,7 @@ def exported(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFa
     return out, info
 
 
+@pytest.mark.slow
 def test_parity_with_sb3_predict_on_real_episodes(exported: tuple[Path, dict]) -> None:
     path, info = exported
     obs = export.episode_observations(info["loaded"], info["env_id"], info["env_kwargs"], 1000)
@@ -47,6 +48,7 @@ def test_parity_with_sb3_predict_on_real_episodes(exported: tuple[Path, dict]) -
     assert float(np.max(np.abs(onnx_a - sb3_a))) <= 1e-5
 
 
+@pytest.mark.slow
 def test_normalisation_and_clipping_are_folded_in(exported: tuple[Path, dict]) -> None:
     """Observations far outside the statistics (normalised past clip_obs) and actions past [-1, 1]: SB3 clips
     both, so must the file; without the statistics it is another controller."""
@@ -61,6 +63,7 @@ def test_normalisation_and_clipping_are_folded_in(exported: tuple[Path, dict]) -
     assert np.abs(export.onnx_actions(path, obs[:64]) - raw).max() > 1e-2
 
 
+@pytest.mark.slow
 def test_batch_first_any_batch_size(exported: tuple[Path, dict]) -> None:
     path, info = exported
     obs = export.episode_observations(info["loaded"], info["env_id"], info["env_kwargs"], 7)
@@ -68,6 +71,7 @@ def test_batch_first_any_batch_size(exported: tuple[Path, dict]) -> None:
     np.testing.assert_allclose(export.onnx_actions(path, obs), one_by_one, rtol=0, atol=1e-6)
 
 
+@pytest.mark.slow
 def test_metadata_names_env_and_layouts(exported: tuple[Path, dict]) -> None:
     import onnx
 
@@ -87,6 +91,7 @@ def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
                           timeout=300)
 
 
+@pytest.mark.slow
 def test_cli_writes_the_file_and_checks_it(tmp_path: Path) -> None:
     out = tmp_path / "policy.onnx"
     result = run_cli("--model", "models/rotor_loss/model.zip", "--out", str(out), "--parity-observations", "200")
@@ -100,6 +105,7 @@ def test_cli_writes_the_file_and_checks_it(tmp_path: Path) -> None:
     (["--model", "models/robust/model.zip", "--env", "QuadCone-v0"], "observation space has shape (70,)"),
     (["--model", "models/rotor_loss/model.zip", "--env-kwargs", "bogus=1"], "unexpected keyword argument 'bogus'"),
 ])
+@pytest.mark.slow
 def test_cli_errors_are_one_line(tmp_path: Path, args: list[str], expected: str) -> None:
     result = run_cli(*args, "--out", str(tmp_path / "x.onnx"))
     assert result.returncode == 2
@@ -108,6 +114,7 @@ def test_cli_errors_are_one_line(tmp_path: Path, args: list[str], expected: str)
     assert not (tmp_path / "x.onnx").exists()
 
 
+@pytest.mark.slow
 def test_cli_corrupt_model_is_one_line(tmp_path: Path) -> None:
     bad = tmp_path / "model.zip"
     bad.write_bytes(b"not a zip")
@@ -116,6 +123,7 @@ def test_cli_corrupt_model_is_one_line(tmp_path: Path) -> None:
     assert result.stderr.strip().count("\n") == 0 and str(bad) in result.stderr
 
 
+@pytest.mark.slow
 def test_documented_motor_mapping_is_the_envs(exported: tuple[Path, dict]) -> None:
     """`export.motor_rates` with the file's ``action_scaling`` (what docs/onnx.md tells a firmware to do) gives
     the rates of the env's own mapping (which rounds the eq. 37 bound down to hold it exactly in floating point)
@@ -141,6 +149,7 @@ ROTOR_LOSS = str(ROOT / "models" / "rotor_loss" / "model.zip")
 
 
 @pytest.mark.parametrize("opset", [15, 17, 18, "newest"])
+@pytest.mark.slow
 def test_opset_is_the_files(opset: int | str, tmp_path: Path) -> None:
     """--opset N writes opset N (checked in the file), from 15 to the installed onnx's newest."""
     import onnx

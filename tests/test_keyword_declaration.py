@@ -117,6 +117,7 @@ def test_the_committed_stubs_are_what_the_generator_writes() -> None:
 
 
 @pytest.mark.skipif(importlib.util.find_spec("mypy") is None, reason="mypy is not installed")
+@pytest.mark.slow
 def test_stubtest_finds_the_stubs_consistent_with_the_module() -> None:
     r = subprocess.run([sys.executable, "-m", "mypy.stubtest", "quadcone_gym._core"], capture_output=True,
                        text=True, timeout=600)

@@ -5,7 +5,8 @@ and inside the observation Box for 200 random steps after reset, on several seed
 (pyo3's PanicException is not an Exception and would escape the test's handler) or abort the process.
 
 Hypothesis profiles: ``ci`` (the default; 5000 examples, derandomised so that a CI run is repeatable) and
-``explore`` (random examples, 20000; ``HYPOTHESIS_PROFILE=explore pytest tests/test_keyword_properties.py``).
+``explore`` (random examples, 20000; ``HYPOTHESIS_PROFILE=explore pytest -m "" tests/test_keyword_properties.py``).
+Marked slow (minutes at 5000 examples): a bare ``pytest`` leaves it out.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import os
 from typing import Any
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
@@ -24,6 +26,8 @@ settings.register_profile("ci", max_examples=5000, derandomize=True, deadline=No
 settings.register_profile("explore", max_examples=20000, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+pytestmark = pytest.mark.slow
 
 #: Every keyword of the env core: the scenario and task keywords and the physics fields.
 CORE_KEYWORDS = [k["name"] for k in _core.KEYWORDS]

@@ -160,6 +160,7 @@ def test_fig15_region_and_action_range() -> None:
     assert d["hover_points"][:, 1] == pytest.approx(eq28_29(d["phi"]), rel=1e-14)
 
 
+@pytest.mark.slow
 def test_main_without_figures_writes_the_tables(tmp_path: Path) -> None:
     assert paper.main(["--out", str(tmp_path), "--no-figures", "--no-progress"]) == 0
     assert sorted(os.listdir(tmp_path)) == sorted([paper.CSV_FILE, paper.MARKDOWN_FILE])
@@ -201,6 +202,7 @@ def paper_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
+@pytest.mark.slow
 def test_command_writes_every_promised_file(paper_run: Path) -> None:
     from PIL import Image
 
@@ -227,6 +229,7 @@ def test_command_writes_every_promised_file(paper_run: Path) -> None:
     assert len(checks) == 7 and all(line.endswith("| pass |") for line in checks), checks
 
 
+@pytest.mark.slow
 def test_fresh_run_matches_the_committed_tables(paper_run: Path) -> None:
     # docs/figures/results.csv and results.md are the output of this command: a model change that moves a
     # number, or a stale commit of the tables, fails here.
@@ -278,6 +281,7 @@ def test_the_readme_vehicle_picture_is_drawn(tmp_path: Path) -> None:
         "docs/render_vehicle.py"
 
 
+@pytest.mark.slow
 def test_doc_blocks_are_rewritten_from_the_fresh_tables(tmp_path: Path) -> None:
     doc = tmp_path / "page.md"
     doc.write_text("intro\n<!-- begin Fig. 10 from figures/results.md -->\nstale\n<!-- end Fig. 10 -->\n"

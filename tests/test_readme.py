@@ -18,6 +18,7 @@ def test_readme_has_python_examples() -> None:
 
 
 @pytest.mark.parametrize("index", range(len(PYTHON_BLOCKS)))
+@pytest.mark.slow
 def test_readme_python_example_runs_on_its_own(index: int) -> None:
     """Each block as a user pastes it, alone, in a fresh namespace: it brings its own imports."""
     pytest.importorskip("pygame")

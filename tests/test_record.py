@@ -60,6 +60,7 @@ def test_mid_flight_fault_shows_in_the_frames() -> None:
 
 
 @pytest.mark.parametrize("suffix", [".gif", ".mp4"])
+@pytest.mark.slow
 def test_cli_writes_a_readable_video(tmp_path: Path, suffix: str) -> None:
     out = tmp_path / f"episode{suffix}"
     result = subprocess.run([sys.executable, str(SCRIPT), "--model", "models/rotor_loss/model.zip", "--out", str(out),
@@ -80,6 +81,7 @@ def test_cli_writes_a_readable_video(tmp_path: Path, suffix: str) -> None:
     (["--out", "x.gif", "--model", str(ROOT / "models/robust/model.zip"), "--env", "QuadCone-v0"],
      "observation space has shape (70,)"),
 ])
+@pytest.mark.slow
 def test_cli_errors_are_one_line(tmp_path: Path, args: list[str], expected: str) -> None:
     result = subprocess.run([sys.executable, str(SCRIPT), *args], capture_output=True, text=True, cwd=tmp_path,
                             timeout=300, )

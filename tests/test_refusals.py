@@ -228,7 +228,9 @@ def test_a_vehicle_whose_draws_could_be_invalid_is_refused_when_built(kwargs: di
 
 # --- 12. a batch too large for memory ---------------------------------------------------------------------
 
-@pytest.mark.parametrize("build", ["QuadConeVectorEnv", "QuadConeSB3VecEnv", "make_vec"])
+# QuadConeSB3VecEnv's case imports stable-baselines3 and torch in the subprocess.
+@pytest.mark.parametrize("build", ["QuadConeVectorEnv", pytest.param("QuadConeSB3VecEnv", marks=pytest.mark.slow),
+                                   "make_vec"])
 def test_a_batch_too_large_for_memory_is_a_memory_error_naming_num_envs(build: str) -> None:
     code = f"""
 import resource, sys

@@ -14,6 +14,8 @@ import pytest
 import rl_zoo3  # noqa: F401
 import yaml
 
+pytestmark = pytest.mark.slow  # rl-zoo3 trains a policy
+
 ROOT = Path(__file__).resolve().parents[1]
 
 

@@ -136,6 +136,27 @@ def test_policy_from_a_module_checkpoint_gives_the_runners_deterministic_actions
         np.testing.assert_allclose(policy.batch(obs, None), expected, rtol=0, atol=1e-6)
 
 
+@pytest.mark.slow
+def test_readme_rllib_block_runs_as_written(tmp_path: Path) -> None:
+    """The README's RLlib commands as written, from the clone's root (tests/fixtures/readme_shell.py; before the
+    tests below start a Ray of their own): train/rllib.yml's 60 iterations into runs/rllib_rotor_loss, then the
+    protocol evaluation of that folder. .ci/run creates the environment by the block's first line."""
+    from fixtures import readme_shell
+
+    (block,) = [b for b in readme_shell.blocks() if b.rllib]
+    (out,) = block.outputs
+
+    def check_the_files_the_readme_lists() -> None:
+        run = readme_shell.ROOT / out
+        assert (run / "checkpoint" / "rllib_checkpoint.json").is_file() and list(run.glob("checkpoints/iter_*"))
+        record = json.loads((run / "training.json").read_text())
+        assert record["status"] == "finished" and len(record["iterations"]) == 60
+        assert json.loads((run / "evaluation.json").read_text())["seeds"] == [1000, 1099]  # 100 protocol episodes
+
+    for step, seconds in readme_shell.run_block(block, tmp_path, after=check_the_files_the_readme_lists):
+        print(f"{seconds:7.1f} s  {step}")
+
+
 @pytest.fixture(scope="module")
 def local_ray() -> Iterator[None]:
     import ray

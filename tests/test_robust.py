@@ -176,6 +176,7 @@ def test_vec_env_wrappers_are_read_as_rl_zoo3_reads_them() -> None:
     assert isinstance(venv, ActionRatePenalty) and venv.weight == 0.25
 
 
+@pytest.mark.slow
 def test_bad_env_kwargs_are_usage_errors(tmp_path: Path) -> None:
     for extra, needle in ((["--env-kwargs", "gust_max=-1"], "gust_max"), (["--env-kwargs", "nonsense=1"], "nonsense"),
                           (["--env-kwargs", "gust_max"], "key=value")):
@@ -186,6 +187,7 @@ def test_bad_env_kwargs_are_usage_errors(tmp_path: Path) -> None:
         assert "--env-kwargs" in r.stderr and needle in r.stderr and "Traceback" not in r.stderr, r.stderr
 
 
+@pytest.mark.slow
 def test_v1_training_with_yaml_env_kwargs_then_the_suite_smoke(tmp_path: Path) -> None:
     """A few thousand steps on QuadCone-v1 with env_kwargs from the YAML and the CLI, then the suite
     loads the result."""
@@ -228,6 +230,7 @@ def test_v1_training_with_yaml_env_kwargs_then_the_suite_smoke(tmp_path: Path) -
 # --- the committed robust policy ---------------------------------------------------------------------
 
 @pytest.mark.parametrize("condition", ["defaults", "latency_drawn", "latency"])
+@pytest.mark.slow
 def test_the_robust_policy_flies_its_reported_success(condition: str) -> None:
     """A handful of protocol seeds per fault pattern at v1's defaults, with the loop latency drawn in its
     training ranges and at their bound (30 ms): the success is at least 80 % of the figure the report gives
@@ -256,6 +259,7 @@ def test_seeds_script_takes_the_committed_run_only_for_its_own_hyperparameters(t
     assert finished_run(tmp_path / "none" / "training.json", hp, None) is None
 
 
+@pytest.mark.slow
 def test_seeds_script_trains_measures_and_tabulates(tmp_path: Path) -> None:
     """train/seeds.py on a tiny budget: each seed trained and measured per fault pattern, the table with
     the median and the worst seed; a finished run is not trained again, unless its hyperparameters have

@@ -11,6 +11,8 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
+pytestmark = pytest.mark.slow  # trains a policy
+
 ROOT = Path(__file__).resolve().parents[1]
 
 

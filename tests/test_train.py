@@ -36,6 +36,7 @@ CHECK_EPISODES = 10
 TARGET = np.array([0.0, 0.0, 1.0])
 
 
+@pytest.mark.slow
 def test_train_then_evaluate_smoke(tmp_path: Path) -> None:
     out = tmp_path / "model"
     subprocess.run(
@@ -120,7 +121,8 @@ def protocol_episode(env: gym.Env, policy: Any, seed: int) -> dict[str, Any]:
             "max_distance": max(distances)}
 
 
-@pytest.mark.parametrize(("controller", "succeeds"), [("ppo", True), ("zero", False)])
+@pytest.mark.parametrize(("controller", "succeeds"), [pytest.param("ppo", True, marks=pytest.mark.slow),
+                                                      ("zero", False)])
 def test_episode_metrics_follow_the_protocol(controller: str, succeeds: bool) -> None:
     # The committed rotor_loss policy hovers through the episode (success and survival branches);
     # the zero action drifts away and is terminated (the failure branches).
@@ -144,7 +146,9 @@ def committed_rows() -> list[dict[str, Any]]:
     return rows
 
 
-@pytest.mark.parametrize("row", committed_rows(), ids=lambda r: f"{r['mode']}-{r['controller']}")
+# The PPO rows fly the committed policies' networks through 10 episodes: seconds a row, marked slow.
+@pytest.mark.parametrize("row", [pytest.param(r, marks=pytest.mark.slow) if r["controller"] == "ppo" else r
+                                 for r in committed_rows()], ids=lambda r: f"{r['mode']}-{r['controller']}")
 def test_committed_results_reproduce_episode_by_episode(row: dict[str, Any], monkeypatch: pytest.MonkeyPatch) -> None:
     # The first protocol episodes of every row of docs/results/results.json, flown again with the
     # committed model. Open-loop and zero rows reproduce bitwise on one machine; the PPO rows carry

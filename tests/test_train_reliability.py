@@ -20,6 +20,9 @@ import pytest
 import stable_baselines3  # noqa: F401
 from test_artifacts import TINY_YAML
 
+# Every test runs train.py, most of them more than once.
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).resolve().parents[1]
 TRAIN = ROOT / "train" / "train.py"
 

@@ -13,6 +13,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow  # maturin build --release, then a pip install into a new venv
+
 ROOT = Path(__file__).resolve().parents[1]
 EPISODE = """
 import sys, gymnasium as gym, numpy as np, quadcone_gym
