@@ -49,11 +49,15 @@ def _masked(values: dict[str, Any], mask: NDArray[np.bool_]) -> dict[str, Any]:
     return out
 
 
-def _step_entries(applied: Any, failed: Any, fault_time: Any, diverged: Any, distance: Any, steps: Any,
-                  control_dt: float) -> dict[str, Any]:
-    """The entries every info of the single env has (`QuadConeEnv`'s reset and step), one row per sub-env."""
-    return {"applied_rates": applied, "rotor_failed": failed.any(axis=1), "failed_mask": failed,
-            "fault_time": fault_time, "diverged": diverged, "distance": distance, "time": steps * control_dt}
+def _step_entries(d: dict[str, Any], prefix: str, control_dt: float) -> dict[str, Any]:
+    """The entries every info of the single env has (`QuadConeEnv`'s reset and step), one row per sub-env,
+    from the details ``d`` of the last step (``prefix`` "") or of the episodes it ended ("final_")."""
+    failed = d[prefix + "failed_mask"]
+    # The core reports the live episodes' any-arm flag; an ended episode's is derived from its mask.
+    rotor_failed = failed.any(axis=1) if prefix else d["rotor_failed"]
+    return {"applied_rates": d[prefix + "applied_rates"], "rotor_failed": rotor_failed, "failed_mask": failed,
+            "fault_time": d[prefix + "fault_time"], "diverged": d[prefix + "diverged"],
+            "distance": d[prefix + "distance"], "time": d[prefix + "elapsed_steps"] * control_dt}
 
 
 def _terms(terms: NDArray[np.float64]) -> dict[str, Any]:
@@ -71,15 +75,13 @@ def vector_infos(d: dict[str, Any], control_dt: float, stepped: NDArray[np.bool_
     ``final_info``. Every entry is an array of a fixed shape with its ``_key`` mask; rows outside the mask
     are zero."""
     present = stepped if started is None else stepped | started
-    infos = _masked(_step_entries(d["applied_rates"], d["failed_mask"], d["fault_time"], d["diverged"],
-                                  d["distance"], d["elapsed_steps"], control_dt), present)
+    infos = _masked(_step_entries(d, "", control_dt), present)
     if stepped.any():
         infos.update(_masked({"reward_terms": _terms(d["reward_terms"])}, stepped))
     if started is not None and started.any():
         infos.update(_masked({"scenario": scenarios}, started))
     if done is not None and done.any():
-        final = _step_entries(d["final_applied_rates"], d["final_failed_mask"], d["final_fault_time"],
-                              d["final_diverged"], d["final_distance"], d["final_elapsed_steps"], control_dt)
+        final = _step_entries(d, "final_", control_dt)
         final["reward_terms"] = _terms(d["final_reward_terms"])
         # Gymnasium keeps the final observations unbatched: an object array, None outside ``done``.
         final_obs = np.full(len(done), None, dtype=object)

@@ -368,43 +368,20 @@ impl EnvCoreHandle {
         let mask = mask
             .as_slice()
             .map_err(|_| PyValueError::new_err("mask must be C-contiguous"))?;
-        let rows: Vec<_> = (0..n).map(|i| mask[i].then(|| self.draws(i))).collect();
+        // Each masked row's draws, consumed entry by entry in the order of `draws`.
+        let mut rows: Vec<_> = (0..n).map(|i| mask[i].then(|| self.draws(i).into_iter())).collect();
         let d = PyDict::new(py);
-        for (k, (name, shape, column)) in self.draws(0).into_iter().enumerate() {
+        for (name, shape, template) in self.draws(0) {
             let batched: Vec<usize> = std::iter::once(n).chain(shape).collect();
-            let entry = |r: &Option<Vec<Draw>>| r.as_ref().map(|r| r[k].2.clone());
-            match column {
-                Column::Float(v) => {
-                    let flat: Vec<f64> = rows
-                        .iter()
-                        .flat_map(|r| match entry(r) {
-                            Some(Column::Float(x)) => x,
-                            _ => vec![0.0; v.len()],
-                        })
-                        .collect();
-                    d.set_item(name, PyArray1::from_vec(py, flat).reshape(batched)?)?;
-                }
-                Column::Bool(v) => {
-                    let flat: Vec<bool> = rows
-                        .iter()
-                        .flat_map(|r| match entry(r) {
-                            Some(Column::Bool(x)) => x,
-                            _ => vec![false; v.len()],
-                        })
-                        .collect();
-                    d.set_item(name, PyArray1::from_vec(py, flat).reshape(batched)?)?;
-                }
-                Column::Int(_) => {
-                    let flat: Vec<i64> = rows
-                        .iter()
-                        .map(|r| match entry(r) {
-                            Some(Column::Int(x)) => x,
-                            _ => 0,
-                        })
-                        .collect();
-                    d.set_item(name, PyArray1::from_vec(py, flat))?;
-                }
-            }
+            let column = rows
+                .iter_mut()
+                .map(|r| r.as_mut().and_then(Iterator::next).map(|(_, _, c)| c));
+            let array = match template {
+                Column::Float(v) => stack(py, column.map(|c| c.and_then(Column::floats)), v.len(), 0.0, batched)?,
+                Column::Bool(v) => stack(py, column.map(|c| c.and_then(Column::bools)), v.len(), false, batched)?,
+                Column::Int(_) => stack(py, column.map(|c| c.and_then(Column::ints)), 1, 0, batched)?,
+            };
+            d.set_item(name, array)?;
         }
         Ok(d)
     }
@@ -500,8 +477,47 @@ enum Column {
     Int(i64),
 }
 
+impl Column {
+    fn floats(self) -> Option<Vec<f64>> {
+        if let Column::Float(v) = self {
+            Some(v)
+        } else {
+            None
+        }
+    }
+    fn bools(self) -> Option<Vec<bool>> {
+        if let Column::Bool(v) = self {
+            Some(v)
+        } else {
+            None
+        }
+    }
+    fn ints(self) -> Option<Vec<i64>> {
+        if let Column::Int(v) = self {
+            Some(vec![v])
+        } else {
+            None
+        }
+    }
+}
+
 /// An entry's name, its shape (empty for a scalar) and its values.
 type Draw = (&'static str, Vec<usize>, Column);
+
+/// One entry over the batch, shaped `shape` (the batch first): each row's `width` values, zeros for a row
+/// outside the mask (`None`).
+fn stack<'py, T: numpy::Element + Clone>(
+    py: Python<'py>,
+    rows: impl Iterator<Item = Option<Vec<T>>>,
+    width: usize,
+    zero: T,
+    shape: Vec<usize>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let flat: Vec<T> = rows
+        .flat_map(|r| r.unwrap_or_else(|| vec![zero.clone(); width]))
+        .collect();
+    Ok(PyArray1::from_vec(py, flat).reshape(shape)?.into_any())
+}
 
 impl EnvCoreHandle {
     /// Environment `i`'s draws (see `scenario`), in their order.
