@@ -33,14 +33,15 @@ _AUTORESET = {
 }
 
 
-def _masked(values: dict[str, Any], mask: NDArray[np.bool_]) -> dict[str, Any]:
+def _masked(values: dict[str, Any], mask: NDArray[np.bool_], zeroed: bool = False) -> dict[str, Any]:
     """``values`` (arrays with one row per sub-env, or dicts of them) as Gymnasium's vector envs report the
-    entries of some sub-envs' infos: the rows outside ``mask`` zero, each entry beside its ``_key`` mask."""
+    entries of some sub-envs' infos: the rows outside ``mask`` zero (``zeroed``: they already are), each entry
+    beside its ``_key`` mask."""
     out: dict[str, Any] = {}
-    every = bool(mask.all())
+    every = zeroed or bool(mask.all())
     for key, v in values.items():
         if isinstance(v, dict):
-            out[key] = _masked(v, mask)
+            out[key] = _masked(v, mask, every)
         elif every:
             out[key] = v
         else:
@@ -79,7 +80,7 @@ def vector_infos(d: dict[str, Any], control_dt: float, stepped: NDArray[np.bool_
     if stepped.any():
         infos.update(_masked({"reward_terms": _terms(d["reward_terms"])}, stepped))
     if started is not None and started.any():
-        infos.update(_masked({"scenario": scenarios}, started))
+        infos.update(_masked({"scenario": scenarios}, started, zeroed=True))  # core.scenarios zeroes the others
     if done is not None and done.any():
         final = _step_entries(d, "final_", control_dt)
         final["reward_terms"] = _terms(d["final_reward_terms"])

@@ -368,18 +368,17 @@ impl EnvCoreHandle {
         let mask = mask
             .as_slice()
             .map_err(|_| PyValueError::new_err("mask must be C-contiguous"))?;
-        // Each masked row's draws, consumed entry by entry in the order of `draws`.
-        let mut rows: Vec<_> = (0..n).map(|i| mask[i].then(|| self.draws(i).into_iter())).collect();
+        // The draws of the masked rows only: the others stay zero in buffers allocated once per entry.
+        let masked: Vec<usize> = (0..n).filter(|&i| mask[i]).collect();
+        let mut drawn: Vec<_> = masked.iter().map(|&i| self.draws(i).into_iter()).collect();
         let d = PyDict::new(py);
         for (name, shape, template) in self.draws(0) {
             let batched: Vec<usize> = std::iter::once(n).chain(shape).collect();
-            let column = rows
-                .iter_mut()
-                .map(|r| r.as_mut().and_then(Iterator::next).map(|(_, _, c)| c));
+            let column: Vec<Column> = drawn.iter_mut().filter_map(|r| r.next().map(|(_, _, c)| c)).collect();
             let array = match template {
-                Column::Float(v) => stack(py, column.map(|c| c.and_then(Column::floats)), v.len(), 0.0, batched)?,
-                Column::Bool(v) => stack(py, column.map(|c| c.and_then(Column::bools)), v.len(), false, batched)?,
-                Column::Int(_) => stack(py, column.map(|c| c.and_then(Column::ints)), 1, 0, batched)?,
+                Column::Float(v) => scatter(py, &masked, column.iter().map(Column::floats), v.len(), 0.0, batched)?,
+                Column::Bool(v) => scatter(py, &masked, column.iter().map(Column::bools), v.len(), false, batched)?,
+                Column::Int(_) => scatter(py, &masked, column.iter().map(Column::ints), 1, 0, batched)?,
             };
             d.set_item(name, array)?;
         }
@@ -478,25 +477,25 @@ enum Column {
 }
 
 impl Column {
-    fn floats(self) -> Option<Vec<f64>> {
+    fn floats(&self) -> &[f64] {
         if let Column::Float(v) = self {
-            Some(v)
+            v
         } else {
-            None
+            &[]
         }
     }
-    fn bools(self) -> Option<Vec<bool>> {
+    fn bools(&self) -> &[bool] {
         if let Column::Bool(v) = self {
-            Some(v)
+            v
         } else {
-            None
+            &[]
         }
     }
-    fn ints(self) -> Option<Vec<i64>> {
+    fn ints(&self) -> &[i64] {
         if let Column::Int(v) = self {
-            Some(vec![v])
+            std::slice::from_ref(v)
         } else {
-            None
+            &[]
         }
     }
 }
@@ -504,18 +503,23 @@ impl Column {
 /// An entry's name, its shape (empty for a scalar) and its values.
 type Draw = (&'static str, Vec<usize>, Column);
 
-/// One entry over the batch, shaped `shape` (the batch first): each row's `width` values, zeros for a row
-/// outside the mask (`None`).
-fn stack<'py, T: numpy::Element + Clone>(
+/// One entry over the batch, shaped `shape` (the batch first): row `rows[j]` holds `values`' j-th item (`width`
+/// values), every other row `zero`.
+fn scatter<'a, 'py, T: numpy::Element + Copy + 'a>(
     py: Python<'py>,
-    rows: impl Iterator<Item = Option<Vec<T>>>,
+    rows: &[usize],
+    values: impl Iterator<Item = &'a [T]>,
     width: usize,
     zero: T,
     shape: Vec<usize>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let flat: Vec<T> = rows
-        .flat_map(|r| r.unwrap_or_else(|| vec![zero.clone(); width]))
-        .collect();
+    let n = shape.first().copied().unwrap_or(0);
+    let mut flat = vec![zero; n * width];
+    for (&i, v) in rows.iter().zip(values) {
+        for (slot, &x) in flat[i * width..(i + 1) * width].iter_mut().zip(v) {
+            *slot = x;
+        }
+    }
     Ok(PyArray1::from_vec(py, flat).reshape(shape)?.into_any())
 }
 
