@@ -635,6 +635,7 @@ fn same_step_autoreset_keeps_the_final_observation_apart() {
         (p.out.applied, p.out.terms, p.failed(), p.fault_step)
     );
     assert_eq!(f.distance, quadcone_gym::env::distance(c.config(), &p.state));
+    assert_eq!(f.state, p.state);
     plain.reset(0, true);
     assert_eq!(s.out.obs, plain.slots()[0].out.obs);
     assert_eq!(s.out.applied, plain.slots()[0].out.applied);

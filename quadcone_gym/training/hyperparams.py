@@ -18,7 +18,8 @@ from ..envs import ENV_IDS
 
 __all__ = ["ENV_IDS", "INTEGER_HYPERPARAMS", "NON_PPO_KEYS", "PPO_OWN_ARGUMENTS", "hyperparams_record",
            "integer_hyperparam", "linear_schedule", "load_entry", "load_hyperparams", "parse_policy_kwargs",
-           "parse_schedules", "ppo_arguments", "read_yaml", "vec_env_wrappers", "yaml_callbacks", "yaml_classes"]
+           "parse_schedules", "policy_class", "ppo_arguments", "read_yaml", "vec_env_wrappers", "yaml_callbacks",
+           "yaml_classes"]
 
 #: Keys of the YAML file that are not PPO constructor arguments.
 NON_PPO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "normalize_kwargs", "env_kwargs",
@@ -186,6 +187,20 @@ def yaml_classes(value: Any, key: str, base: type) -> list[tuple[type, dict[str,
             raise ValueError(f"{key}: {name!r} is not a stable-baselines3 {base.__name__} class")
         out.append((cls, dict(kwargs or {})))
     return out
+
+
+def policy_class(value: Any) -> Any:
+    """The ``policy`` of a hyperparameter file: one of stable-baselines3's names (``MlpPolicy``), kept as the
+    string PPO takes, or the dotted name of an ActorCriticPolicy class (e.g.
+    ``quadcone_gym.asymmetric.AsymmetricActorCriticPolicy``), imported."""
+    from stable_baselines3.common.policies import ActorCriticPolicy
+
+    if value is None:
+        return "MlpPolicy"
+    if isinstance(value, str) and "." not in value:
+        return value
+    ((cls, _),) = yaml_classes(value, "policy", ActorCriticPolicy)
+    return cls
 
 
 def vec_env_wrappers(value: Any) -> list[tuple[type, dict[str, Any]]]:

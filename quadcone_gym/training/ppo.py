@@ -25,6 +25,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 
 from .. import _core, artifacts
 from .._cli import one_line, spec_kwargs
+from ..asymmetric import AsymmetricActorCriticPolicy, actor_only
 from ..sb3 import QuadConeSB3VecEnv
 from .records import RunRecord
 
@@ -253,6 +254,10 @@ def train_and_save(model: Any, callback: CallbackList, saver: RunSaver, record: 
         return 128 + int(saver.signal or signal.SIGINT)
 
     path, _ = artifacts.save(model, out / "model.zip", vn)
+    if isinstance(model.policy, AsymmetricActorCriticPolicy):
+        # What flies: the actor alone, over the env's own observation (model.zip keeps the critic, to resume).
+        actor, stats = actor_only(model, vn)
+        artifacts.save(actor, out / "actor.zip", stats)
     trained = int(model.num_timesteps) - int(record.data["start_timesteps"])
     record.segment.update(status="finished")
     saver.saved(path, int(model.num_timesteps), status="finished",

@@ -28,12 +28,14 @@ import quadcone_gym
 
 from .. import _core, artifacts
 from .._cli import ArgumentParser, env_kwargs_error, file_error, output_dir, parse_env_kwargs
+from ..asymmetric import AsymmetricActorCriticPolicy
 from ..protocol import check_seed_range, segment_seed
 from .hyperparams import (
     ENV_IDS,
     hyperparams_record,
     integer_hyperparam,
     load_entry,
+    policy_class,
     ppo_arguments,
     vec_env_wrappers,
     yaml_callbacks,
@@ -228,6 +230,7 @@ def main(argv: list[str] | None = None) -> int:
     segment = len(prior_record["segments"]) if prior_record is not None else 0
     seed = segment_seed(args.seed, n_envs, segment)
     try:
+        policy = policy_class(hp.get("policy"))
         wrappers = vec_env_wrappers(hp.get("vec_env_wrapper"))
         yaml_cbs = yaml_callbacks(hp.get("callback"))
         env: VecEnv = make_vec_env(env_id, env_kwargs, n_envs, seed, wrappers)
@@ -267,7 +270,11 @@ def main(argv: list[str] | None = None) -> int:
         if normalize:
             env = VecNormalize(env, gamma=float(ppo_kwargs.get("gamma", 0.99)), **norm_kwargs)
         try:
-            model = PPO(hp.get("policy", "MlpPolicy"), env, seed=seed, device=args.device,
+            if isinstance(policy, type) and issubclass(policy, AsymmetricActorCriticPolicy):
+                # The actor reads the env's own observation, ahead of what PrivilegedObservation appends.
+                ppo_kwargs["policy_kwargs"] = {"actor_dim": getattr(env, "actor_dim", None),
+                                               **ppo_kwargs["policy_kwargs"]}
+            model = PPO(policy, env, seed=seed, device=args.device,
                         tensorboard_log=tb_log, verbose=args.verbose, **ppo_kwargs)
         except (AssertionError, TypeError, ValueError) as exc:  # stable-baselines3 checks them by assertions
             parser.error(f"--hyperparams {hp_path}: stable-baselines3's PPO refuses them ({exc})")

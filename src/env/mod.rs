@@ -330,6 +330,7 @@ fn step_slot(cfg: &EnvConfig, model: &Model, slot: &mut Slot, action: &[f32; ACT
             terms: kept.terms,
             failed: slot.failed(),
             fault_step: slot.fault_step,
+            state: slot.state,
         };
         reset_slot(cfg, model, slot, true);
         let out = &mut slot.out;

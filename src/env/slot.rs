@@ -56,6 +56,9 @@ pub struct FinalInfo {
     pub failed: [bool; 4],
     #[serde(default)]
     pub fault_step: Option<u32>,
+    /// The true state at the episode's end (as bits), for a critic that sees what the policy does not.
+    #[serde(default, with = "f64_array_bits")]
+    pub state: State,
 }
 
 /// Serde of an `f64` as its bits: exact, and any value (JSON has no NaN or infinity).

@@ -385,6 +385,19 @@ impl EnvCoreHandle {
         Ok(d)
     }
 
+    /// The true states of all environments, shape (num_envs, 25) (the layout of `Simulator.states`).
+    fn states<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let s = self.core.slots();
+        rows::<STATE_LEN>(py, s.iter().map(|x| x.state), s.len())
+    }
+
+    /// The true state in which each episode that the last same-step autoreset ended, ended, shape
+    /// (num_envs, 25); a row whose env did not end an episode on the last step holds an older episode's.
+    fn final_states<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let s = self.core.slots();
+        rows::<STATE_LEN>(py, s.iter().map(|x| x.out.final_info.state), s.len())
+    }
+
     /// State of environment `i` (length 25, see `Simulator.states`).
     fn state<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyArray1<f64>>> {
         self.check_index(i)?;
