@@ -75,10 +75,7 @@ def record(env: gym.Env[Any, Any], policy: Any, seed: int, fps: int, title: str,
 
 def write(frames: list[NDArray[np.uint8]], out: Path, fps: int) -> None:
     """Writes the frames with moviepy, into a temporary file first, then renamed over ``out``."""
-    try:
-        from moviepy import ImageSequenceClip
-    except ImportError:  # moviepy < 2
-        from moviepy.editor import ImageSequenceClip  # type: ignore[no-redef]
+    from moviepy import ImageSequenceClip  # moviepy >= 2, the video extra's floor
     tmp = out.with_name(f".{out.stem}.{os.getpid()}.tmp{out.suffix}")
     clip = ImageSequenceClip(frames, fps=fps)
     try:
