@@ -115,7 +115,7 @@ class QuadConeSB3VecEnv(CoreOwner, VecEnv):
                 self._core.seed(i, int(seed))
             self._core.reset(i, check_reset_options(self._options[i] or None))
         self._seeded = True
-        self._unreset[:] = False
+        self._mark_reset()
         self._reset_seeds()
         self._reset_options()
         self._scenarios = [self._core.scenario(i) for i in range(self.num_envs)]

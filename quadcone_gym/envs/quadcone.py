@@ -58,18 +58,25 @@ class CoreOwner:
     _core: Any
     _core_args: tuple[int, int, int, dict[str, Any]]
     _busy: threading.Lock
-    #: Per sub-env: not reset since the core was built or rebuilt (a step is refused until it is).
+    #: Per sub-env: not reset since the core was built or rebuilt (a step is refused until it is); and whether
+    #: any is, kept beside it so that a step's check is one attribute read (`_mark_reset` updates both).
     _unreset: NDArray[np.bool_]
+    _any_unreset: bool
 
     def _build_core(self, num_envs: int, num_threads: int, max_steps: int, kwargs: dict[str, Any]) -> None:
         self._core_args = (num_envs, num_threads, max_steps, dict(kwargs))
         self._core = make_core(num_envs, num_threads, max_steps, **kwargs)
         self._busy = threading.Lock()
-        self._unreset = np.ones(num_envs, dtype=bool)
+        self._unreset, self._any_unreset = np.ones(num_envs, dtype=bool), True
+
+    def _mark_reset(self, mask: NDArray[np.bool_] | None = None) -> None:
+        """Records that the sub-envs of ``mask`` (None: all) have been reset."""
+        self._unreset[slice(None) if mask is None else mask] = False
+        self._any_unreset = bool(self._unreset.any())
 
     def _check_reset(self, method: str) -> None:
         """Refuses a step while a sub-env has not been reset since the core was built or reconfigured."""
-        if self._unreset.any():
+        if self._any_unreset:
             which = "" if len(self._unreset) == 1 else f" (sub-envs {np.flatnonzero(self._unreset).tolist()})"
             raise ResetNeeded(f"{type(self).__name__}.{method}() before reset(){which}: call reset() first, after "
                               f"building the env and after reconfigure()")
@@ -96,7 +103,7 @@ class CoreOwner:
             self._core_args = (n, threads, max_steps, merged)
             self._core = core
             self._seeded = False
-            self._unreset = np.ones(n, dtype=bool)
+            self._unreset, self._any_unreset = np.ones(n, dtype=bool), True
             self._rebuilt(kwargs)
         finally:
             self._busy.release()
@@ -126,6 +133,7 @@ class CoreOwner:
         self._core.restore(snapshot)
         if "_unreset" not in state:  # a pickle of an earlier release: its envs had been reset or not, unknown
             self._unreset = np.zeros(n, dtype=bool)
+        self._any_unreset = bool(self._unreset.any())
 
 
 def observation_space(core: Any) -> spaces.Box:
@@ -335,7 +343,7 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             obs, info = self._core.reset_one(perturb)
         except RuntimeError as exc:  # the core is inside a step of another thread
             raise concurrent_use(self, "reset") from exc
-        self._unreset[:] = False
+        self._mark_reset()
         if self.render_mode == "human":
             self.render()
         return obs, info

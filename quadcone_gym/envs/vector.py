@@ -186,7 +186,7 @@ class QuadConeVectorEnv(CoreOwner, VectorEnv[NDArray[np.float32], NDArray[np.flo
                 self._core.seed(int(i), int(self.np_random.integers(0, 2**63)))
             self._core.reset(int(i), perturb)
         self._seeded = True
-        self._unreset[mask] = False
+        self._mark_reset(mask)
         obs, _, _, _ = self._core.outputs()
         infos = vector_infos(self._core.details(), self._control_dt, np.zeros(n, dtype=bool), mask,
                              self._core.scenarios(mask))
