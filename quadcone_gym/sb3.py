@@ -158,10 +158,12 @@ class QuadConeSB3VecEnv(CoreOwner, VecEnv):
             self._scenarios[i] = self._core.scenario(i)
             self.reset_infos[i] = {"scenario": self._scenarios[i]}
         failed = np.where(done[:, None], d["final_failed_mask"], d["failed_mask"])  # likewise the ended one's
-        for i, info in enumerate(infos):
-            info["distance"] = float(distance[i])
-            info["rotor_failed"] = bool(failed[i].any())
-            info["failed_mask"] = failed[i]
+        # Converted for the whole batch at once: a reduction and a float() per sub-env cost several µs each.
+        for info, dist, any_failed, mask in zip(infos, distance.tolist(), failed.any(axis=1).tolist(), failed,
+                                                strict=True):
+            info["distance"] = dist
+            info["rotor_failed"] = any_failed
+            info["failed_mask"] = mask
         return obs, reward.astype(np.float32), done, infos
 
     def open_loop_actions(self) -> np.ndarray:
