@@ -82,6 +82,7 @@ class PrivilegedObservation(VecEnvWrapper):
         high = np.concatenate([space.high, np.full(extra, np.inf, dtype=np.float32)])
         super().__init__(venv, observation_space=gym.spaces.Box(low, high, dtype=np.float32))
         self._draws = np.zeros((venv.num_envs, extra - sum(w for _, w in _STATE_ENTRIES) - 1), dtype=np.float64)
+        self._params: dict[str, Any] = _base(venv)._core.params()
 
     @property
     def _core(self) -> Any:
@@ -89,7 +90,7 @@ class PrivilegedObservation(VecEnvWrapper):
 
     def _draw_entries(self, mask: NDArray[np.bool_]) -> NDArray[np.float64]:
         core = self._core
-        params = core.params()
+        params = self._params
         cols = []
         for key, v in core.scenarios(mask).items():
             v = np.asarray(v, dtype=np.float64).reshape(len(mask), -1)
@@ -98,7 +99,7 @@ class PrivilegedObservation(VecEnvWrapper):
 
     def _state_entries(self, states: NDArray[np.float64]) -> NDArray[np.float64]:
         core = self._core
-        params = core.params()
+        params = self._params
         q = states[:, 6:10] * np.where(states[:, 6:7] < 0, -1.0, 1.0)
         cone = states[:, 13:17]
         return np.concatenate([states[:, 0:3] - np.asarray(core.target), states[:, 3:6], q, states[:, 10:13],
@@ -113,6 +114,7 @@ class PrivilegedObservation(VecEnvWrapper):
     def reset(self) -> NDArray[np.float32]:
         obs = self.venv.reset()
         core = self._core
+        self._params = core.params()  # the nominal values; only a rebuild, which a reset follows, changes them
         draws = self._draw_entries(np.ones(self.num_envs, dtype=bool))
         if draws.shape != self._draws.shape:
             raise ValueError(f"the episode's draws now take {draws.shape[1]} entries, not {self._draws.shape[1]}: "

@@ -140,6 +140,8 @@ def test_policy_class_names_the_bad_entry() -> None:
         policy_class("quadcone_gym.sb3.Curriculum")
     with pytest.raises(ValueError, match="policy: cannot import 'nowhere.Policy'"):
         policy_class("nowhere.Policy")
+    with pytest.raises(ValueError, match=r"policy: expected one class name, got \['MlpPolicy', 'CnnPolicy'\]"):
+        policy_class(["MlpPolicy", "CnnPolicy"])
 
 
 def test_the_wrapper_needs_the_native_vec_env() -> None:

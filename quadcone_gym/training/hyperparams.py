@@ -199,6 +199,8 @@ def policy_class(value: Any) -> Any:
         return "MlpPolicy"
     if isinstance(value, str) and "." not in value:
         return value
+    if not isinstance(value, str):
+        raise ValueError(f"policy: expected one class name, got {value!r}")
     ((cls, _),) = yaml_classes(value, "policy", ActorCriticPolicy)
     return cls
 

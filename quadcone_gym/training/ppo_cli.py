@@ -269,6 +269,10 @@ def main(argv: list[str] | None = None) -> int:
     else:
         if normalize:
             env = VecNormalize(env, gamma=float(ppo_kwargs.get("gamma", 0.99)), **norm_kwargs)
+        if isinstance(policy, type) and issubclass(policy, AsymmetricActorCriticPolicy) \
+                and getattr(env, "actor_dim", None) is None:
+            parser.error(f"--hyperparams {hp_path}: policy {policy.__name__} needs "
+                         "quadcone_gym.asymmetric.PrivilegedObservation among the vec_env_wrapper entries")
         try:
             if isinstance(policy, type) and issubclass(policy, AsymmetricActorCriticPolicy):
                 # The actor reads the env's own observation, ahead of what PrivilegedObservation appends.
