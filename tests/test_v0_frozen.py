@@ -4,7 +4,6 @@ published numbers stay reproducible."""
 
 from __future__ import annotations
 
-import base64
 import json
 from pathlib import Path
 
@@ -28,19 +27,7 @@ def fresh() -> dict:
 
 def test_v0_reproduces_its_recorded_trajectories_bitwise(recorded: dict, fresh: dict) -> None:
     assert sorted(fresh) == sorted(recorded)
-    differing = []
-    for key, entry in recorded.items():
-        now = record_v0.digest(fresh[key])
-        if now != {k: entry[k] for k in ("dtype", "shape", "sha256")}:
-            where = ""
-            if "base64" in entry:
-                old = np.frombuffer(base64.b64decode(entry["base64"]), dtype="<f8")
-                new = np.asarray(fresh[key], dtype="<f8").ravel()
-                n = min(len(old), len(new))
-                bad = np.flatnonzero(old[:n] != new[:n])
-                where = f" (first differing step {bad[0] if len(bad) else n}: {old[bad[0]] if len(bad) else '-'}"
-                where += f" -> {new[bad[0]] if len(bad) else '-'})"
-            differing.append(key + where)
+    differing = record_v0.differing(recorded, fresh)
     assert not differing, f"{len(differing)} recorded arrays changed: " + "; ".join(differing[:10])
 
 
