@@ -103,6 +103,18 @@ class _EnvKeywords(_PhysicsKeywords, total=False):
     substeps: int | None
     observation: Literal["v0", "v1"] | None
     action_history: int | None
+    task: Literal["hover", "track"] | None
+    reference: Literal["mixed", "figure_eight", "smooth", "constant"] | None
+    reference_speed_max: float | None
+    reference_accel_max: float | None
+    reference_half_width: Sequence[float] | None
+    reference_period: Sequence[float] | None
+    reference_extent: float | None
+    reference_preview: Sequence[float] | None
+    reward_position: float | None
+    reward_velocity: float | None
+    reward_body_rate: float | None
+    reward_tilt: float | None
 # END GENERATED
 
 STATE_LEN: int
@@ -164,6 +176,8 @@ class EnvCoreHandle:
     def max_steps(self) -> int: ...
     @property
     def observation(self) -> str: ...
+    @property
+    def task(self) -> str: ...
     def params(self) -> dict[str, Any]: ...
     def config(self) -> dict[str, Any]: ...
     def check_episode_steps(self, max_steps: int) -> None: ...

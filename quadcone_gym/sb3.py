@@ -34,9 +34,10 @@ class QuadConeSB3VecEnv(CoreOwner, VecEnv):
     same-step autoreset, ``infos[i]["terminal_observation"]`` on the step that ends an episode, and
     ``infos[i]["TimeLimit.truncated"]`` when it ended by the time limit.
 
-    Every step's ``infos[i]`` has ``distance`` (to the target, from the true state: the protocol's success
-    rule reads it), ``rotor_failed`` and ``failed_mask`` (on the step that ends an episode, those of its last
-    step, like the terminal observation). The draws of an episode (the single env's
+    Every step's ``infos[i]`` has ``distance`` (to the target, or to the reference r(t) of the tracking task,
+    from the true state: the protocol's success rule reads it), ``rotor_failed`` and ``failed_mask`` (on the
+    step that ends an episode, those of its last step, like the terminal observation), and with the tracking
+    task ``reference``, r(t). The draws of an episode (the single env's
     ``info["scenario"]``) are in ``reset_infos[i]["scenario"]`` from the reset that starts it, and in
     ``infos[i]["scenario"]`` on the step that ends it.
 
@@ -164,6 +165,9 @@ class QuadConeSB3VecEnv(CoreOwner, VecEnv):
             info["distance"] = dist
             info["rotor_failed"] = any_failed
             info["failed_mask"] = mask
+        if "reference" in d:  # the tracking task's r(t), an ended episode's own last one
+            for info, r in zip(infos, np.where(done[:, None], d["final_reference"], d["reference"]), strict=True):
+                info["reference"] = r
         return obs, reward.astype(np.float32), done, infos
 
     def open_loop_actions(self) -> np.ndarray:

@@ -9,7 +9,7 @@ use std::f64::consts::PI;
 
 use quadcone_gym::batch::PARALLEL_MIN;
 use quadcone_gym::env::sensors::Sensed;
-use quadcone_gym::env::{observe, Autoreset, EnvConfig, EnvCore, Mode, Slot, OBS_LEN_V0 as OBS_LEN};
+use quadcone_gym::env::{observe, Autoreset, EnvConfig, EnvCore, Goal, Mode, Reference, Slot, OBS_LEN_V0 as OBS_LEN};
 use quadcone_gym::model::attitude;
 use quadcone_gym::model::{rest_state, CONE_ANGLE, CONE_RATE, POS, QUAT, RATES, ROTOR_RATE, VEL};
 use quadcone_gym::{Params, State};
@@ -203,7 +203,13 @@ fn observation_entries_rebuild_from_the_state() {
                     rng.random_range(0.0..p.rotor_rate_max)
                 }
             });
-            let o = observe(&cfg, &exact(&y, &applied), [failed; 4]);
+            let o = observe(
+                &cfg,
+                &exact(&y, &applied),
+                [failed; 4],
+                &Reference::Fixed { centre: cfg.target },
+                0.0,
+            );
             let r = rotation(quat(&y));
             let mut e = [0f64; OBS_LEN];
             for k in 0..3 {
@@ -245,7 +251,13 @@ fn observation_is_clipped_into_its_documented_bounds() {
     y[VEL] = -1e3;
     y[RATES] = 1e3;
     y[RATES + 2] = -1e3;
-    let o = observe(&cfg, &exact(&y, &[0.0; 8]), [false; 4]);
+    let o = observe(
+        &cfg,
+        &exact(&y, &[0.0; 8]),
+        [false; 4],
+        &Reference::Fixed { centre: cfg.target },
+        0.0,
+    );
     // Position error within ±2·terminate_distance, velocity within ±20 m/s, body rates ±50 rad/s.
     assert_eq!((o[0], o[1], o[2]), (4.0, -4.0, -1.0));
     assert_eq!((o[3], o[5]), (-20.0, 20.0));
@@ -634,7 +646,10 @@ fn same_step_autoreset_keeps_the_final_observation_apart() {
         (f.applied, f.terms, f.failed, f.fault_step),
         (p.out.applied, p.out.terms, p.failed(), p.fault_step)
     );
-    assert_eq!(f.distance, quadcone_gym::env::distance(c.config(), &p.state));
+    assert_eq!(
+        f.distance,
+        quadcone_gym::env::distance(&Goal::fixed(c.config().target), &p.state)
+    );
     assert_eq!(f.state, p.state);
     plain.reset(0, true);
     assert_eq!(s.out.obs, plain.slots()[0].out.obs);
@@ -926,9 +941,15 @@ fn the_position_bound_and_the_distance_follow_the_target_and_terminate_distance(
     assert_eq!((lo[0], hi[2]), (-1.0, 1.0));
     let mut y = rest_state();
     y[POS..POS + 3].copy_from_slice(&[0.6, 0.2, 1.0]);
-    let d = quadcone_gym::env::distance(&cfg, &y);
+    let d = quadcone_gym::env::distance(&Goal::fixed(cfg.target), &y);
     assert!((d - (0.09f64 + 0.16 + 0.25).sqrt()).abs() < 1e-15, "{d}");
-    let o = observe(&cfg, &exact(&y, &[0.0; 8]), [false; 4]);
+    let o = observe(
+        &cfg,
+        &exact(&y, &[0.0; 8]),
+        [false; 4],
+        &Reference::Fixed { centre: cfg.target },
+        0.0,
+    );
     assert!((o[0] - 0.3).abs() < 1e-6 && (o[1] - 0.4).abs() < 1e-6 && (o[2] + 0.5).abs() < 1e-6);
     let mut c = EnvCore::new(cfg, 1, 1).unwrap();
     c.reset(0, false);

@@ -520,30 +520,45 @@ fn others(v: &Value) -> Vec<Value> {
         other => other.clone(),
     };
     let range = Value::List(vec![Value::Float(0.0), Value::Float(0.01)]);
-    vec![scaled(0.9), scaled(1.1), Value::List(vec![Value::Int(1)]), range]
+    let mut v = vec![scaled(0.9), scaled(1.1), Value::List(vec![Value::Int(1)]), range];
+    // The choices of the text keywords that no preset sets.
+    v.extend(["figure_eight", "smooth"].map(Value::text));
+    v
 }
 
 #[test]
 fn every_declared_keyword_sets_the_field_that_get_reads_back() {
-    let presets = [("v0", EnvConfig::default()), ("v1", EnvConfig::v1())].map(|(n, c)| (n, c.validated().unwrap()));
+    // The presets, and v1 with the tracking task (whose keywords the hover task refuses).
+    let track = [("task", Value::text("track"))];
+    let bases: [(&str, &[(&str, Value)]); 3] = [("v0", &[]), ("v1", &[]), ("v1", &track)];
+    let presets = bases.map(|(name, extra)| {
+        let mut items = vec![("preset", Value::text(name))];
+        items.extend(extra.iter().cloned());
+        (items.clone(), build(&items).unwrap())
+    });
     for k in KEYWORDS.iter().filter(|k| k.name != "preset") {
-        // A value the keyword accepts on a preset, other than the preset's own: the other preset's, or one
-        // of the same kind.
-        let found = presets.iter().find_map(|(name, base)| {
+        // A value the keyword accepts on a base, other than the base's own: another base's, or one of the
+        // same kind.
+        let found = presets.iter().find_map(|(items, base)| {
             let now = base.get(k.name).expect("declared keywords read back");
-            let other = presets.iter().find(|p| p.0 != *name).unwrap().1.get(k.name).unwrap();
-            let mut candidates = vec![other];
+            let mut candidates: Vec<Value> = presets.iter().map(|p| p.1.get(k.name).unwrap()).collect();
             candidates.extend(others(&now));
             candidates
                 .into_iter()
-                .find(|c| *c != now && build(&[("preset", Value::Text(name.to_string())), (k.name, c.clone())]).is_ok())
-                .map(|c| (*name, base, c))
+                .find(|c| {
+                    let mut with = items.clone();
+                    with.push((k.name, c.clone()));
+                    *c != now && build(&with).is_ok()
+                })
+                .map(|c| (items, base, c))
         });
-        let (preset, base, new) = found.unwrap_or_else(|| panic!("no other value for {}", k.name));
+        let (items, base, new) = found.unwrap_or_else(|| panic!("no other value for {}", k.name));
         let mut c = base.clone();
         c.set(k.name, &new).unwrap();
         assert_eq!(c.get(k.name), Some(new.clone()), "{}", k.name);
-        let built = build(&[("preset", Value::Text(preset.into())), (k.name, new.clone())]).unwrap();
+        let mut with = items.clone();
+        with.push((k.name, new.clone()));
+        let built = build(&with).unwrap();
         assert_eq!(built.get(k.name), Some(new), "{}", k.name);
     }
     assert_eq!(EnvConfig::default().get("frameskip"), None);

@@ -6,6 +6,8 @@ from .vector import QuadConeVectorEnv
 __all__ = ["ENV_IDS", "ENV_PRESETS", "MODES", "QuadConeEnv", "QuadConeVectorEnv", "observation_index"]
 
 #: The registered env ids and the keyword arguments each is registered with: QuadCone-v0, the paper's ideal
-#: vehicle (frozen); QuadCone-v1, the same task with the scenario model on.
-ENV_PRESETS: dict[str, dict[str, str]] = {"QuadCone-v0": {}, "QuadCone-v1": {"preset": "v1"}}
+#: vehicle (frozen); QuadCone-v1, the same task with the scenario model on (frozen too); QuadConeTrack-v1,
+#: v1's vehicle and scenario following a reference r(t) drawn per episode.
+ENV_PRESETS: dict[str, dict[str, str]] = {"QuadCone-v0": {}, "QuadCone-v1": {"preset": "v1"},
+                                          "QuadConeTrack-v1": {"preset": "v1", "task": "track"}}
 ENV_IDS = tuple(ENV_PRESETS)

@@ -56,9 +56,12 @@ def _step_entries(d: dict[str, Any], prefix: str, control_dt: float) -> dict[str
     failed = d[prefix + "failed_mask"]
     # The core reports the live episodes' any-arm flag; an ended episode's is derived from its mask.
     rotor_failed = failed.any(axis=1) if prefix else d["rotor_failed"]
-    return {"applied_rates": d[prefix + "applied_rates"], "rotor_failed": rotor_failed, "failed_mask": failed,
-            "fault_time": d[prefix + "fault_time"], "diverged": d[prefix + "diverged"],
-            "distance": d[prefix + "distance"], "time": d[prefix + "elapsed_steps"] * control_dt}
+    entries = {"applied_rates": d[prefix + "applied_rates"], "rotor_failed": rotor_failed, "failed_mask": failed,
+               "fault_time": d[prefix + "fault_time"], "diverged": d[prefix + "diverged"],
+               "distance": d[prefix + "distance"], "time": d[prefix + "elapsed_steps"] * control_dt}
+    if prefix + "reference" in d:  # the tracking task's r(t)
+        entries["reference"] = d[prefix + "reference"]
+    return entries
 
 
 def _terms(terms: NDArray[np.float64]) -> dict[str, Any]:

@@ -6,6 +6,8 @@ use std::ops::Range;
 
 use crate::params::Error;
 
+use super::task::MAX_PREVIEW;
+
 /// Where one block of a vector lies: its first index and its length.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Block {
@@ -48,8 +50,11 @@ pub const OBS_ROTOR_FAILED_V1: Block = OBS_ROTOR_RATES.then(4);
 pub const MAX_ACTION_HISTORY: usize = 4;
 /// Length of the longest sensed part (v1's); v0's is [`OBS_LEN_V0`].
 pub const OBS_SENSED_MAX: usize = OBS_ROTOR_FAILED_V1.end();
-/// Length of the longest observation: v1's sensed part and the longest action history after it.
-pub const OBS_MAX: usize = OBS_SENSED_MAX + 8 * MAX_ACTION_HISTORY;
+/// Length of the longest goal part (the tracking task's reference velocity and preview).
+pub const OBS_GOAL_MAX: usize = 3 + 3 * MAX_PREVIEW;
+/// Length of the longest observation: v1's sensed part, the longest goal part and the longest action history
+/// after them.
+pub const OBS_MAX: usize = OBS_SENSED_MAX + OBS_GOAL_MAX + 8 * MAX_ACTION_HISTORY;
 /// Length of `QuadCone-v0`'s observation.
 pub const OBS_LEN_V0: usize = OBS_ROTOR_FAILED_V0.end();
 /// Observation bounds of the velocity [m/s] and the body rates [rad/s] (the position bound scales with the
@@ -204,6 +209,28 @@ pub const fn action_history_entry(start: usize, steps: usize) -> ObsEntry {
         "-",
         "the last actions (clipped), newest first: 8 entries per step",
     )
+}
+
+/// The tracking task's blocks after a sensed part of `start` entries: the reference's velocity ṙ(t) and
+/// its preview r(t + τ) − r(t) at `preview` instants (exact: the reference is the controller's own).
+pub const fn goal_entries(start: usize, preview: usize) -> [ObsEntry; 2] {
+    let velocity = Block { start, len: 3 };
+    [
+        entry(
+            "reference_velocity",
+            velocity,
+            Some((-VEL_BOUND as f32, VEL_BOUND as f32)),
+            "m/s",
+            "the reference's velocity ṙ(t) (world)",
+        ),
+        entry(
+            "reference_preview",
+            velocity.then(3 * preview),
+            None,
+            "m",
+            "r(t + τ) − r(t) at each preview instant τ (reference_preview), world: 3 entries per instant",
+        ),
+    ]
 }
 
 /// The sensors' error vector (the episode's bias plus the step's noise, one entry per measured component),

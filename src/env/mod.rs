@@ -22,6 +22,7 @@ pub mod randomize;
 pub mod reset;
 pub mod sensors;
 pub mod slot;
+pub mod task;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha12Rng;
@@ -35,6 +36,7 @@ pub use config::{Autoreset, EnvConfig, Mode, Value, DIVERGENCE_BOUND};
 pub use layout::{ObservationLayout, OBS_LEN_V0, OBS_MAX, RATE_BOUND, VEL_BOUND};
 pub use observe::{distance, observe, reward_terms, N_TERMS, REWARD_TERMS};
 pub use slot::{FinalInfo, Slot, StepOut};
+pub use task::{Goal, Reference, Task};
 
 use delay::{cuts, observation_tap};
 use observe::{diverged, observed_motor_rates, write_action_history};
@@ -248,10 +250,13 @@ fn integrate(cfg: &EnvConfig, nominal: &Model, slot: &mut Slot, command: &Inputs
                 *slot.observations.back(0)
             } else {
                 let rates = observed_motor_rates(cfg, &slot.state, &last);
+                let t = cfg.time_at(slot.steps as usize * s + at);
                 observe(
                     cfg,
                     &cfg.sensors.sense(&slot.state, &rates, &slot.bias, &mut slot.rng),
                     failed,
+                    &slot.reference,
+                    t,
                 )
             };
             slot.observations.push(obs);
@@ -292,6 +297,8 @@ fn step_slot(cfg: &EnvConfig, model: &Model, slot: &mut Slot, action: &[f32; ACT
         out.reward = 0.0;
         out.terms = [0.0; N_TERMS];
     } else {
+        let t = cfg.time_at(slot.steps as usize * cfg.substeps);
+        let goal = slot.reference.at(t);
         let obs = if slot.delays.observation == 0 {
             let sensed = cfg.sensors.sense(
                 &slot.state,
@@ -299,7 +306,7 @@ fn step_slot(cfg: &EnvConfig, model: &Model, slot: &mut Slot, action: &[f32; ACT
                 &slot.bias,
                 &mut slot.rng,
             );
-            observe(cfg, &sensed, failed)
+            observe(cfg, &sensed, failed, &slot.reference, t)
         } else {
             // `integrate` sensed this step's observation; the policy sees the one of `age` steps ago.
             *slot
@@ -308,9 +315,9 @@ fn step_slot(cfg: &EnvConfig, model: &Model, slot: &mut Slot, action: &[f32; ACT
         };
         let out = &mut slot.out;
         out.diverged = false;
-        out.terms = reward_terms(cfg, &slot.state);
+        out.terms = reward_terms(cfg, &slot.state, &goal);
         out.reward = out.terms.iter().sum();
-        out.terminated = distance(cfg, &slot.state) > cfg.terminate_distance;
+        out.terminated = distance(&goal, &slot.state) > cfg.terminate_distance;
         out.truncated = !out.terminated && cfg.max_steps > 0 && slot.steps >= cfg.max_steps;
         out.obs = obs;
         if cfg.action_history > 0 {
@@ -320,17 +327,19 @@ fn step_slot(cfg: &EnvConfig, model: &Model, slot: &mut Slot, action: &[f32; ACT
     slot.done = slot.out.terminated || slot.out.truncated;
     if slot.done && autoreset == Autoreset::SameStep {
         let kept = slot.out;
+        let goal = slot.goal(cfg);
         let final_info = FinalInfo {
             terminated: kept.terminated,
             truncated: kept.truncated,
             diverged: kept.diverged,
             steps: slot.steps,
-            distance: distance(cfg, &slot.state),
+            distance: distance(&goal, &slot.state),
             applied: kept.applied,
             terms: kept.terms,
             failed: slot.failed(),
             fault_step: slot.fault_step,
             state: slot.state,
+            reference: goal.position,
         };
         reset_slot(cfg, model, slot, true);
         let out = &mut slot.out;

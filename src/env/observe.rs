@@ -8,23 +8,20 @@ use crate::model::{attitude, is_finite, Inputs, State, CONE_ANGLE, CONE_RATE, PO
 use super::config::{EnvConfig, DIVERGENCE_BOUND};
 use super::delay::DelayLine;
 use super::layout::{
-    action_history_entry, ObsEntry, ObservationLayout, OBS_BODY_RATES, OBS_CONE_RATES, OBS_COS_CONE_ANGLES, OBS_MAX,
-    OBS_POSITION_ERROR, OBS_ROTATION, OBS_ROTOR_FAILED_V0, OBS_ROTOR_FAILED_V1, OBS_ROTOR_RATES, OBS_SIN_CONE_ANGLES,
-    OBS_VELOCITY,
+    action_history_entry, goal_entries, ObsEntry, ObservationLayout, OBS_BODY_RATES, OBS_CONE_RATES,
+    OBS_COS_CONE_ANGLES, OBS_MAX, OBS_POSITION_ERROR, OBS_ROTATION, OBS_ROTOR_FAILED_V0, OBS_ROTOR_FAILED_V1,
+    OBS_ROTOR_RATES, OBS_SIN_CONE_ANGLES, OBS_VELOCITY,
 };
 use super::sensors::Sensed;
+use super::task::{Goal, Reference, Task};
 
 /// Number of reward terms (see [`REWARD_TERMS`]).
 pub const N_TERMS: usize = 5;
 /// Names of the reward terms, in order; the reward is their sum.
 pub const REWARD_TERMS: [&str; N_TERMS] = ["alive", "position", "velocity", "body_rate", "tilt"];
 
-/// Reward weights: r = alive − w_p·‖e_p‖ − w_v·‖v‖ − w_ω·‖ω_B‖ − w_tilt·(1 − cos tilt).
+/// The reward's alive bonus (its weights are the configuration's `reward`, [`super::task::RewardWeights`]).
 pub const ALIVE_BONUS: f64 = 1.0;
-pub const W_POSITION: f64 = 1.0;
-pub const W_VELOCITY: f64 = 0.1;
-pub const W_BODY_RATE: f64 = 0.02;
-pub const W_TILT: f64 = 0.5;
 
 /// The motor rates an observation reports: the applied commands (v0) or the motors' actual rates (v1).
 pub fn observed_motor_rates(cfg: &EnvConfig, y: &State, applied: &Inputs) -> Inputs {
@@ -40,16 +37,40 @@ pub fn observed_motor_rates(cfg: &EnvConfig, y: &State, applied: &Inputs) -> Inp
 }
 
 impl EnvConfig {
-    /// Length of the observation: the sensed part, then the action history.
+    /// Length of the observation: the sensed part, the goal part (the tracking task's), then the action
+    /// history.
     pub fn obs_len(&self) -> usize {
-        self.observation.len() + 8 * self.action_history
+        self.history_start() + 8 * self.action_history
     }
 
-    /// The observation's blocks: the layout's, then the action history's (when it has one).
+    /// Length of the goal part: the reference's velocity and preview with the tracking task, else none.
+    pub fn goal_len(&self) -> usize {
+        match self.task {
+            Task::Hover => 0,
+            Task::Track => 3 + 3 * self.track.n_preview,
+        }
+    }
+
+    /// Where the action history starts, after the sensed and the goal parts.
+    pub fn history_start(&self) -> usize {
+        self.observation.len() + self.goal_len()
+    }
+
+    /// The observation's blocks: the layout's, the goal's (the tracking task's), then the action history's
+    /// (when it has one).
     pub fn obs_entries(&self) -> impl Iterator<Item = ObsEntry> + '_ {
+        let goal = match self.task {
+            Task::Hover => None,
+            Task::Track => Some(goal_entries(self.observation.len(), self.track.n_preview)),
+        };
         let history =
-            (self.action_history > 0).then(|| action_history_entry(self.observation.len(), self.action_history));
-        self.observation.entries().iter().copied().chain(history)
+            (self.action_history > 0).then(|| action_history_entry(self.history_start(), self.action_history));
+        self.observation
+            .entries()
+            .iter()
+            .copied()
+            .chain(goal.into_iter().flatten())
+            .chain(history)
     }
 
     /// Lower and upper observation bounds (the first `obs_len()` entries are used).
@@ -72,20 +93,21 @@ impl EnvConfig {
 /// part of `obs`.
 #[inline]
 pub fn write_action_history(cfg: &EnvConfig, actions: &DelayLine<[f32; 8]>, obs: &mut [f32; OBS_MAX]) {
-    let base = cfg.observation.len();
+    let base = cfg.history_start();
     for j in 0..cfg.action_history {
         obs[base + 8 * j..base + 8 * (j + 1)].copy_from_slice(actions.back(j));
     }
 }
 
-/// The observation of a sensed state (its action history zero); every entry is clipped into its documented
-/// bounds.
-pub fn observe(cfg: &EnvConfig, sensed: &Sensed, failed: [bool; 4]) -> [f32; OBS_MAX] {
+/// The observation of a state sensed at time `t` of the episode whose reference is `reference` (its action
+/// history zero); every entry is clipped into its documented bounds.
+pub fn observe(cfg: &EnvConfig, sensed: &Sensed, failed: [bool; 4], reference: &Reference, t: f64) -> [f32; OBS_MAX] {
     let p = &cfg.params;
     let y = &sensed.state;
+    let goal = reference.at(t);
     let mut o = [0f64; OBS_MAX];
     for k in 0..3 {
-        o[OBS_POSITION_ERROR.start + k] = y[POS + k] - cfg.target[k];
+        o[OBS_POSITION_ERROR.start + k] = y[POS + k] - goal.position[k];
         o[OBS_VELOCITY.start + k] = y[VEL + k];
         o[OBS_BODY_RATES.start + k] = y[RATES + k];
     }
@@ -110,6 +132,16 @@ pub fn observe(cfg: &EnvConfig, sensed: &Sensed, failed: [bool; 4]) -> [f32; OBS
     } else {
         o[OBS_ROTOR_FAILED_V0.start] = if failed.iter().any(|f| *f) { 1.0 } else { 0.0 };
     }
+    if cfg.task == Task::Track {
+        let start = cfg.observation.len();
+        o[start..start + 3].copy_from_slice(&goal.velocity);
+        for (j, tau) in cfg.track.preview().iter().enumerate() {
+            let ahead = reference.at(t + tau).position;
+            for k in 0..3 {
+                o[start + 3 + 3 * j + k] = ahead[k] - goal.position[k];
+            }
+        }
+    }
     let (lo, hi) = cfg.observation_bounds();
     let mut out = [0f32; OBS_MAX];
     for k in 0..cfg.obs_len() {
@@ -118,27 +150,33 @@ pub fn observe(cfg: &EnvConfig, sensed: &Sensed, failed: [bool; 4]) -> [f32; OBS
     out
 }
 
-/// Distance from a state's position to the target [m] (reward, termination and `info["distance"]`).
-pub fn distance(cfg: &EnvConfig, y: &State) -> f64 {
+/// Distance from a state's position to the goal [m] (reward, termination and `info["distance"]`).
+pub fn distance(goal: &Goal, y: &State) -> f64 {
     Vector3::new(
-        y[POS] - cfg.target[0],
-        y[POS + 1] - cfg.target[1],
-        y[POS + 2] - cfg.target[2],
+        y[POS] - goal.position[0],
+        y[POS + 1] - goal.position[1],
+        y[POS + 2] - goal.position[2],
     )
     .norm()
 }
 
-/// Reward terms of a state: alive bonus and the weighted penalties (their sum is the reward).
-pub fn reward_terms(cfg: &EnvConfig, y: &State) -> [f64; N_TERMS] {
-    let v = Vector3::new(y[VEL], y[VEL + 1], y[VEL + 2]);
-    let w = Vector3::new(y[RATES], y[RATES + 1], y[RATES + 2]);
+/// Reward terms of a state: alive bonus and the weighted penalties (their sum is the reward), the position
+/// and velocity measured to the goal, the tilt from the attitude reference (body level, yaw free).
+pub fn reward_terms(cfg: &EnvConfig, y: &State, goal: &Goal) -> [f64; N_TERMS] {
+    let w = &cfg.reward;
+    let v = Vector3::new(
+        y[VEL] - goal.velocity[0],
+        y[VEL + 1] - goal.velocity[1],
+        y[VEL + 2] - goal.velocity[2],
+    );
+    let rates = Vector3::new(y[RATES], y[RATES + 1], y[RATES + 2]);
     let cos_tilt = attitude(y).to_rotation_matrix()[(2, 2)];
     [
         ALIVE_BONUS,
-        -W_POSITION * distance(cfg, y),
-        -W_VELOCITY * v.norm(),
-        -W_BODY_RATE * w.norm(),
-        -W_TILT * (1.0 - cos_tilt),
+        -w.position * distance(goal, y),
+        -w.velocity * v.norm(),
+        -w.body_rate * rates.norm(),
+        -w.tilt * (1.0 - cos_tilt),
     ]
 }
 

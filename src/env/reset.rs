@@ -16,6 +16,7 @@ use super::delay::DelayLine;
 use super::faults::{self, ArmFaults};
 use super::observe::{observe, observed_motor_rates, N_TERMS};
 use super::slot::Slot;
+use super::task::{Reference, Task};
 
 /// Resets a slot: draws its start (or takes the nominal start when `perturb` is false) and the
 /// episode's scenario.
@@ -107,6 +108,11 @@ pub fn reset_slot(cfg: &EnvConfig, nominal: &Model, slot: &mut Slot, perturb: bo
         .disturbances
         .draw(slot.params.mass * slot.params.gravity, &mut slot.rng);
     slot.delays = cfg.latency.draw(cfg.params.dt, &mut slot.rng);
+    // The reference last, so that every earlier draw is the hover task's on the same seed.
+    slot.reference = match cfg.task {
+        Task::Hover => Reference::Fixed { centre: cfg.target },
+        Task::Track => cfg.track.draw(cfg.target, &mut slot.rng),
+    };
     slot.delay = DelayLine::filled(rates);
 
     slot.state = y;
@@ -127,7 +133,7 @@ pub fn reset_slot(cfg: &EnvConfig, nominal: &Model, slot: &mut Slot, perturb: bo
     out.truncated = false;
     out.diverged = false;
     out.reset = true;
-    out.obs = observe(cfg, &sensed, failed);
+    out.obs = observe(cfg, &sensed, failed, &slot.reference, 0.0);
     if cfg.action_history > 0 {
         // The commands before the episode: the zero action (within 10 % of the start's hover rates).
         slot.actions = DelayLine::filled([0.0; 8]);

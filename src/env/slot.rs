@@ -14,8 +14,9 @@ use super::delay::{DelayLine, Delays, Latency, MAX_DELAY_CONTROL_STEPS};
 use super::disturbances::{Gust, Weather, MAX_GUSTS};
 use super::faults::ArmFaults;
 use super::layout::OBS_MAX;
-use super::observe::N_TERMS;
+use super::observe::{distance, N_TERMS};
 use super::sensors::N_SENSED;
+use super::task::{Goal, Reference};
 
 /// Results of the last step (or reset) of one environment.
 #[derive(Debug, Clone, Copy)]
@@ -59,6 +60,9 @@ pub struct FinalInfo {
     /// The true state at the episode's end (as bits), for a critic that sees what the policy does not.
     #[serde(default, with = "f64_array_bits")]
     pub state: State,
+    /// The reference position r(t) at the episode's end (the target, for hover) [m], as bits.
+    #[serde(default, with = "f64_array_bits")]
+    pub reference: [f64; 3],
 }
 
 /// Serde of an `f64` as its bits: exact, and any value (JSON has no NaN or infinity).
@@ -118,6 +122,8 @@ pub struct Slot {
     pub(super) observations: DelayLine<[f32; OBS_MAX]>,
     /// The last actions (clipped to [-1, 1]), for the observation's action history.
     pub(super) actions: DelayLine<[f32; 8]>,
+    /// This episode's reference r(t) (the target, for hover).
+    pub reference: Reference,
 }
 
 impl Slot {
@@ -149,6 +155,7 @@ impl Slot {
             delay: DelayLine::filled([0.0; 8]),
             observations: DelayLine::filled([0.0; OBS_MAX]),
             actions: DelayLine::filled([0.0; 8]),
+            reference: Reference::default(),
         }
     }
 
@@ -166,13 +173,24 @@ impl Slot {
     pub fn model(&self) -> &Model {
         &self.model
     }
+
+    /// The episode's goal now, after `steps` control steps.
+    pub fn goal(&self, cfg: &EnvConfig) -> Goal {
+        self.reference.at(cfg.time_at(self.steps as usize * cfg.substeps))
+    }
+
+    /// The distance from the vehicle to its goal now [m].
+    pub fn distance(&self, cfg: &EnvConfig) -> f64 {
+        distance(&self.goal(cfg), &self.state)
+    }
 }
 
 /// Snapshot format name and version: bump the version whenever [`SlotRecord`] changes. Version 1 (before
 /// the observation delay and the drawn delays) is still read: its slots get the configuration's fixed
-/// delays and an observation line filled with their last observation.
+/// delays and an observation line filled with their last observation. Versions 1 and 2 (before the tasks)
+/// are read with the target as their reference and their shorter observations zero-padded.
 pub const SNAPSHOT_FORMAT: &str = "quadcone-gym env snapshot";
-pub const SNAPSHOT_VERSION: u32 = 2;
+pub const SNAPSHOT_VERSION: u32 = 3;
 pub const SNAPSHOT_VERSIONS_READ: std::ops::RangeInclusive<u32> = 1..=SNAPSHOT_VERSION;
 
 /// A whole batch's snapshot, as serialised (JSON; every float as its bit pattern, so it round-trips
@@ -222,6 +240,9 @@ pub struct SlotRecord {
     actions: Vec<u32>,
     #[serde(default)]
     actions_head: usize,
+    /// Since version 3: the episode's reference (`Reference::to_values`, as bits); empty: the target.
+    #[serde(default)]
+    reference: Vec<u64>,
 }
 
 fn bits(v: &[f64]) -> Vec<u64> {
@@ -328,6 +349,7 @@ impl Slot {
             observations_head,
             actions: actions.iter().flat_map(|a| bits32(a)).collect(),
             actions_head,
+            reference: bits(&self.reference.to_values()),
         }
     }
 
@@ -375,9 +397,25 @@ impl Slot {
         };
         let (delays, observations) = match r.delays {
             Some((action, observation)) => {
-                let o = floats32::<{ OBS_MAX * (MAX_DELAY_CONTROL_STEPS + 1) }>("observations", &r.observations)?;
-                let lines: [[f32; OBS_MAX]; MAX_DELAY_CONTROL_STEPS + 1] =
-                    std::array::from_fn(|k| std::array::from_fn(|j| o[OBS_MAX * k + j]));
+                // An earlier version's lines are shorter (its OBS_MAX was): zero-padded.
+                let lines_n = MAX_DELAY_CONTROL_STEPS + 1;
+                let width = r.observations.len() / lines_n;
+                if width * lines_n != r.observations.len() || width > OBS_MAX {
+                    return Err(Error::invalid(
+                        "snapshot",
+                        format!("{} values for observations", r.observations.len()),
+                        format!("need {lines_n} lines of at most {OBS_MAX}"),
+                    ));
+                }
+                let lines: [[f32; OBS_MAX]; MAX_DELAY_CONTROL_STEPS + 1] = std::array::from_fn(|k| {
+                    std::array::from_fn(|j| {
+                        if j < width {
+                            f32::from_bits(r.observations[width * k + j])
+                        } else {
+                            0.0
+                        }
+                    })
+                });
                 let delays = Delays { action, observation };
                 Latency::check_drawn(delays, cfg.substeps)?;
                 (delays, DelayLine::from_parts(lines, r.observations_head))
@@ -393,7 +431,14 @@ impl Slot {
                 r.actions_head,
             )
         };
+        let reference = if r.reference.is_empty() {
+            Reference::Fixed { centre: cfg.target }
+        } else {
+            let v: Vec<f64> = r.reference.iter().map(|b| f64::from_bits(*b)).collect();
+            Reference::from_values(&v)?
+        };
         *self = Slot {
+            reference,
             state,
             rng: r.rng.clone(),
             steps: r.steps,

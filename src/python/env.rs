@@ -9,7 +9,7 @@ use pyo3::types::{PyBytes, PyDict, PyList, PyString};
 
 use super::convert::{check_finite, check_shape, checked_state, keyword_values, params_dict, rows, value_to_py};
 use crate::env::config::KEYWORDS;
-use crate::env::{self, Autoreset, EnvConfig, EnvCore, Slot, ACT_LEN, N_TERMS, OBS_MAX};
+use crate::env::{self, Autoreset, EnvConfig, EnvCore, Slot, Task, ACT_LEN, N_TERMS, OBS_MAX};
 use crate::model;
 use crate::model::STATE_LEN;
 use crate::params::Error;
@@ -71,6 +71,12 @@ impl EnvCoreHandle {
     #[getter]
     fn mode(&self) -> &'static str {
         self.core.config().mode.name()
+    }
+
+    /// The task: `"hover"` or `"track"`.
+    #[getter]
+    fn task(&self) -> &'static str {
+        self.core.config().task.name()
     }
 
     /// The observation layout's name, `"v0"` or `"v1"`.
@@ -282,11 +288,12 @@ impl EnvCoreHandle {
             PyArray1::from_iter(py, s.iter().map(|x| fault_time(x, dtc))),
         )?;
         let cfg = self.core.config();
-        d.set_item(
-            "distance",
-            PyArray1::from_iter(py, s.iter().map(|x| env::distance(cfg, &x.state))),
-        )?;
+        d.set_item("distance", PyArray1::from_iter(py, s.iter().map(|x| x.distance(cfg))))?;
         d.set_item("elapsed_steps", PyArray1::from_iter(py, s.iter().map(|x| x.steps)))?;
+        let tracks = cfg.task == Task::Track;
+        if tracks {
+            d.set_item("reference", rows(py, s.iter().map(|x| x.goal(cfg).position), n))?;
+        }
         d.set_item("reset", PyArray1::from_iter(py, s.iter().map(|x| x.out.reset)))?;
         d.set_item(
             "final_observation",
@@ -320,6 +327,12 @@ impl EnvCoreHandle {
             "final_reward_terms",
             rows::<N_TERMS>(py, s.iter().map(|x| x.out.final_info.terms), n),
         )?;
+        if tracks {
+            d.set_item(
+                "final_reference",
+                rows(py, s.iter().map(|x| x.out.final_info.reference), n),
+            )?;
+        }
         let failed: Vec<bool> = s.iter().flat_map(|x| x.out.final_info.failed).collect();
         d.set_item("final_failed_mask", PyArray1::from_vec(py, failed).reshape([n, 4])?)?;
         d.set_item(
@@ -617,12 +630,12 @@ impl EnvCoreHandle {
     }
 
     /// The info dict of environment 0: applied_rates, rotor_failed, failed_mask, fault_time,
-    /// diverged, distance, time and, after a step, reward_terms.
+    /// diverged, distance, time, the reference r(t) with the tracking task and, after a step, reward_terms.
     fn single_info<'py>(&self, py: Python<'py>, with_terms: bool) -> PyResult<Bound<'py, PyDict>> {
         let cfg = self.core.config();
         let slot = &self.core.slots()[0];
         let out = &slot.out;
-        let distance = env::distance(cfg, &slot.state);
+        let distance = slot.distance(cfg);
         let d = PyDict::new(py);
         d.set_item(intern!(py, "applied_rates"), PyArray1::from_slice(py, &out.applied))?;
         d.set_item(intern!(py, "rotor_failed"), slot.any_failed())?;
@@ -630,6 +643,12 @@ impl EnvCoreHandle {
         d.set_item(intern!(py, "fault_time"), fault_time(slot, cfg.control_dt()))?;
         d.set_item(intern!(py, "diverged"), out.diverged)?;
         d.set_item(intern!(py, "distance"), distance)?;
+        if cfg.task == Task::Track {
+            d.set_item(
+                intern!(py, "reference"),
+                PyArray1::from_slice(py, &slot.goal(cfg).position),
+            )?;
+        }
         d.set_item(intern!(py, "time"), slot.steps as f64 * cfg.control_dt())?;
         if with_terms {
             let terms = PyDict::new(py);

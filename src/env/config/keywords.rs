@@ -10,7 +10,9 @@ use crate::env::disturbances::MAX_GUSTS;
 use crate::env::faults::FailedRotors;
 use crate::env::layout::ObservationLayout;
 
-use super::values::{arms, boolean, int_in, range, real, reals, text, Value};
+use crate::env::task::{ReferenceFamily, Task, MAX_PREVIEW};
+
+use super::values::{arms, boolean, int_in, range, real, reals, reals_up_to, text, Value};
 use super::{EnvConfig, Mode, MAX_SUBSTEPS};
 
 /// One keyword argument.
@@ -218,6 +220,39 @@ pub static KEYWORDS: &[Keyword] = &[
         physics: false,
         set: |c, n, v| c.action_history = int_in(n, v, 0, i64::MAX)?,
         get: |c| Value::Int(c.action_history as i64)),
+    // The task and its reference (checked by `Track::validate`; refused with the hover task by
+    // `EnvConfig::from_keywords`), and the reward's weights.
+    keyword!("task", r#"Literal["hover", "track"]"#, "-",
+        "`\"hover\"` (hold `target`) or `\"track\"` (follow a reference r(t) drawn per episode)", physics: false,
+        set: |c, n, v| c.task = Task::parse(text(n, v)?)?, get: |c| Value::text(c.task.name())),
+    keyword!("reference", r#"Literal["mixed", "figure_eight", "smooth", "constant"]"#, "-",
+        "`track`: the reference family (`\"mixed\"`: a figure-eight or a smooth path, 1/2 each)", physics: false,
+        set: |c, n, v| c.track.family = ReferenceFamily::parse(text(n, v)?)?,
+        get: |c| Value::text(c.track.family.name())),
+    real!("reference_speed_max", "m/s", "`track`: bound on the reference's speed", track.speed_max),
+    real!("reference_accel_max", "m/s²", "`track`: bound on the reference's acceleration", track.accel_max),
+    keyword!("reference_half_width", "Sequence[float]", "m", "`track`: (low, high) of a figure-eight's half-width",
+        physics: false,
+        set: |c, n, v| c.track.half_width = range(n, v)?,
+        get: |c| Value::reals(&[c.track.half_width.0, c.track.half_width.1])),
+    keyword!("reference_period", "Sequence[float]", "s",
+        "`track`: (low, high) of a figure-eight's period, lengthened where the bounds need it", physics: false,
+        set: |c, n, v| c.track.period = range(n, v)?,
+        get: |c| Value::reals(&[c.track.period.0, c.track.period.1])),
+    real!("reference_extent", "m", "`track`: largest excursion of a smooth path along each axis", track.extent),
+    keyword!("reference_preview", "Sequence[float]", "s",
+        "`track`: instants ahead (at most 4) at which the observation previews r(t + τ) − r(t)", physics: false,
+        set: |c, n, v| {
+            let v = reals_up_to::<MAX_PREVIEW>(n, v)?;
+            c.track.n_preview = v.len();
+            c.track.preview = std::array::from_fn(|k| v.get(k).copied().unwrap_or(0.0));
+        },
+        get: |c| Value::reals(c.track.preview())),
+    real!("reward_position", "1/m", "reward weight of the distance to the goal ‖p − r(t)‖", reward.position),
+    real!("reward_velocity", "s/m", "reward weight of the velocity error ‖v − ṙ(t)‖", reward.velocity),
+    real!("reward_body_rate", "s/rad", "reward weight of the body rates ‖ω_B‖", reward.body_rate),
+    real!("reward_tilt", "-", "reward weight of 1 − cos(tilt), tilt from the attitude reference (level)",
+        reward.tilt),
     // The vehicle (Fig. 9) and its simulation; `Params::validate` checks them.
     physics!("arm_length", "m", "arm length L, centre to the thrust point", arm_length),
     physics!("link_length", "m", "link length d between the cone and rotor frames (eq. 27 and 34 only)", link_length),

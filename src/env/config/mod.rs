@@ -17,6 +17,7 @@ use super::faults::{FailedRotors, Faults};
 use super::layout::{ObservationLayout, MAX_ACTION_HISTORY};
 use super::randomize::Randomization;
 use super::sensors::Sensors;
+use super::task::{RewardWeights, Task, Track};
 
 pub use keywords::{keyword, physics_from_keywords, Keyword, KEYWORDS};
 pub use mode::{Autoreset, Mode};
@@ -86,6 +87,11 @@ pub struct EnvConfig {
     pub sensors: Sensors,
     pub randomization: Randomization,
     pub disturbances: Disturbances,
+    /// What the vehicle is asked to do (default: hover at `target`), the tracking task's reference family
+    /// and the reward's weights (default: the hover reward's).
+    pub task: Task,
+    pub track: Track,
+    pub reward: RewardWeights,
 }
 
 /// The physics fields that domain randomisation draws per episode, each with its half-width keyword.
@@ -95,6 +101,17 @@ pub const RANDOMIZED: [(&str, &str); 5] = [
     ("k_f", "randomize_k_f"),
     ("k_m", "randomize_k_m"),
     ("arm_length", "randomize_arm_length"),
+];
+
+/// The tracking task's keywords (refused with another task).
+pub const TRACK_KEYWORDS: [&str; 7] = [
+    "reference",
+    "reference_speed_max",
+    "reference_accel_max",
+    "reference_half_width",
+    "reference_period",
+    "reference_extent",
+    "reference_preview",
 ];
 
 /// How keywords that act on the same quantity combine (docs/SCENARIO.md lists these): a keyword the
@@ -116,6 +133,12 @@ pub const PRECEDENCE: &[(&str, &str, &str)] = &[
         "action_delay, observation_delay",
         "action_delay_range, observation_delay_range",
         "a range draws its delay per episode; given with a non-zero fixed delay of the same kind: refused",
+    ),
+    (
+        "reference, reference_speed_max, reference_accel_max, reference_half_width, reference_period, \
+         reference_extent, reference_preview",
+        "task",
+        "the reference keywords apply only with task='track'; given with task='hover': refused",
     ),
     (
         "failed_rotors",
@@ -178,6 +201,18 @@ impl EnvConfig {
                     self.get("failed_rotors").unwrap_or(Value::None)
                 ),
             ));
+        }
+        if self.task != Task::Track {
+            if let Some(k) = TRACK_KEYWORDS.iter().find(|k| given(k)) {
+                return Err(Error::invalid(
+                    *k,
+                    self.get(k).unwrap_or(Value::None),
+                    format!(
+                        "applies only with task='track', and task is {}",
+                        self.get("task").unwrap_or(Value::None)
+                    ),
+                ));
+            }
         }
         Ok(())
     }
@@ -304,6 +339,8 @@ impl EnvConfig {
         self.sensors.validate()?;
         self.randomization.validate()?;
         self.disturbances.validate()?;
+        self.track.validate()?;
+        self.reward.validate()?;
         Ok(self)
     }
 
@@ -378,6 +415,11 @@ impl EnvConfig {
             }
         }
         Ok(())
+    }
+
+    /// The time of the episode [s] after `physics_steps` physics steps (the reference's clock).
+    pub fn time_at(&self, physics_steps: usize) -> f64 {
+        physics_steps as f64 * self.params.dt
     }
 
     /// Control period [s].

@@ -9,6 +9,7 @@ use crate::env::faults::{FailedRotors, Faults};
 use crate::env::layout::ObservationLayout;
 use crate::env::randomize::Randomization;
 use crate::env::sensors::Sensors;
+use crate::env::task::{RewardWeights, Task, Track};
 
 use super::{Actuators, EnvConfig, Mode};
 
@@ -34,6 +35,9 @@ impl Default for EnvConfig {
             sensors: Sensors::default(),
             randomization: Randomization::default(),
             disturbances: Disturbances::default(),
+            task: Task::Hover,
+            track: Track::default(),
+            reward: RewardWeights::default(),
         }
     }
 }

@@ -92,6 +92,23 @@ pub fn reals<const N: usize>(name: &str, v: &Value) -> Result<[f64; N], Error> {
     }
 }
 
+/// At most `N` reals, given as a sequence.
+pub fn reals_up_to<const N: usize>(name: &str, v: &Value) -> Result<Vec<f64>, Error> {
+    match v {
+        Value::List(items) if items.len() <= N => items.iter().map(|x| real(name, x)).collect(),
+        Value::List(items) => Err(Error::invalid(
+            name,
+            v,
+            format!("must have at most {N} entries, got {}", items.len()),
+        )),
+        _ => Err(Error::type_error(
+            name,
+            v,
+            &format!("a sequence of at most {N} real numbers"),
+        )),
+    }
+}
+
 pub fn boolean(name: &str, v: &Value) -> Result<bool, Error> {
     match v {
         Value::Bool(b) => Ok(*b),

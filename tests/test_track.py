@@ -1,0 +1,158 @@
+"""``QuadConeTrack-v1``, the tracking task (EVALUATION.md, "Tracking a moving reference"), checked from
+outside the core: hover is its special case r(t) = const (the same distances, rewards and observations as
+``QuadCone-v1`` on the same seeds and actions); the reference is seeded; the observation's reference entries
+are the reference's own velocity and its future positions, as the infos report them; every client of the
+hover env steps it."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import quadcone_gym  # noqa: F401  (registers the envs)
+from quadcone_gym import QuadConeVectorEnv
+from quadcone_gym.sb3 import QuadConeSB3VecEnv
+
+V1_LEN = 38  # QuadCone-v1's observation (the tracking task appends its reference entries)
+
+
+def rollout(env_id: str, seed: int, steps: int, **kwargs: Any) -> list[tuple[Any, ...]]:
+    env = gym.make(env_id, **kwargs)
+    obs, info = env.reset(seed=seed)
+    actions = np.random.default_rng(seed).uniform(-0.3, 0.3, size=(steps, 8)).astype(np.float32)
+    out = [(obs, 0.0, False, info["distance"], info.get("reference"))]
+    for a in actions:
+        obs, reward, terminated, truncated, info = env.step(a)
+        out.append((obs, reward, terminated, info["distance"], info.get("reference")))
+        if terminated or truncated:
+            break
+    return out
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_with_a_constant_reference_the_task_is_v1s_hover(seed: int) -> None:
+    hover = rollout("QuadCone-v1", seed, 300)
+    track = rollout("QuadConeTrack-v1", seed, 300, reference="constant")
+    assert len(track) == len(hover)
+    for (o_h, r_h, t_h, d_h, _), (o_t, r_t, t_t, d_t, ref) in zip(hover, track, strict=True):
+        assert d_t == d_h and r_t == r_h and t_t == t_h
+        np.testing.assert_array_equal(o_t[:V1_LEN], o_h)
+        np.testing.assert_array_equal(ref, [0.0, 0.0, 1.0])
+        # The reference is still: no velocity, no preview.
+        assert not o_t[V1_LEN:].any()
+
+
+def test_the_same_seed_draws_the_same_reference() -> None:
+    refs = {s: np.array([r[4] for r in rollout("QuadConeTrack-v1", s, 200)]) for s in (5, 6)}
+    again = np.array([r[4] for r in rollout("QuadConeTrack-v1", 5, 200)])
+    np.testing.assert_array_equal(refs[5], again)
+    n = min(len(refs[5]), len(refs[6]))
+    assert not np.allclose(refs[5][:n], refs[6][:n])
+    # The reference moves, from the target.
+    np.testing.assert_array_equal(refs[5][0], [0.0, 0.0, 1.0])
+    assert np.linalg.norm(refs[5][-1] - refs[5][0]) > 0.01
+
+
+def test_the_observation_previews_the_reference_the_infos_report() -> None:
+    """The entries after v1's: ṙ(t), then r(t + τ) − r(t) for τ = 0.5 s and 1 s, against the references the
+    infos report 50 and 100 steps later (followed with the zero action held by a nominal vehicle)."""
+    env = gym.make("QuadConeTrack-v1", preset="v0", mode="healthy", reference="figure_eight",
+                   terminate_distance=100.0)
+    obs, info = env.reset(seed=3)
+    observations, refs = [obs], [info["reference"]]
+    for _ in range(400):
+        obs, _, terminated, truncated, info = env.step(np.zeros(8, np.float32))
+        assert not (terminated or truncated)
+        observations.append(obs)
+        refs.append(info["reference"])
+    o, r = np.array(observations), np.array(refs)
+    layout = {name: start for name, start, *_ in env.unwrapped._core.observation_layout()}
+    start = layout["reference_velocity"]
+    assert start == 35 and layout["reference_preview"] == 38  # after v0's 35 entries
+    for k in range(1, 300, 37):
+        np.testing.assert_allclose(o[k, start + 3:start + 6], r[k + 50] - r[k], atol=1e-6)
+        np.testing.assert_allclose(o[k, start + 6:start + 9], r[k + 100] - r[k], atol=1e-6)
+        # ṙ(t) against a central difference of the reported references (error O(dt²)).
+        np.testing.assert_allclose(o[k, start:start + 3], (r[k + 1] - r[k - 1]) / 0.02, atol=1e-4)
+    assert np.abs(o[:, start:start + 3]).max() > 0.1
+
+
+def test_the_position_error_is_measured_to_the_reference() -> None:
+    env = gym.make("QuadConeTrack-v1", preset="v0", mode="healthy", terminate_distance=100.0)
+    env.reset(seed=4)
+    for _ in range(150):
+        obs, _, _, _, info = env.step(np.zeros(8, np.float32))
+    p = env.unwrapped.state()[:3]
+    np.testing.assert_allclose(obs[:3], p - info["reference"], atol=1e-6)
+    assert info["distance"] == pytest.approx(np.linalg.norm(p - info["reference"]), abs=1e-12)
+
+
+@pytest.mark.parametrize("keyword,value", [("reference", "smooth"), ("reference_speed_max", 0.3),
+                                           ("reference_preview", [0.2])])
+def test_the_reference_keywords_are_refused_with_the_hover_task(keyword: str, value: Any) -> None:
+    with pytest.raises(ValueError, match=f"{keyword} = .* applies only with task='track', and task is \"hover\""):
+        gym.make("QuadCone-v1", **{keyword: value})
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    ({"reference": "circle"}, "reference = \"circle\" is invalid: must be 'mixed', 'figure_eight', 'smooth'"),
+    ({"reference_speed_max": 0.0}, "reference_speed_max = 0 is invalid: must be finite and > 0"),
+    ({"reference_preview": [0.5, -1.0]}, r"reference_preview = \(0.5, -1\) is invalid: each instant must be in"),
+    ({"reference_preview": [0.1] * 5}, "reference_preview = .* must have at most 4 entries, got 5"),
+    ({"reference_period": [12.0, 8.0]}, r"reference_period = \(12, 8\) is invalid"),
+])
+def test_bad_reference_settings_are_refused_by_name(kwargs: dict[str, Any], match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        gym.make("QuadConeTrack-v1", **kwargs)
+
+
+def test_the_preview_keyword_sets_the_observation() -> None:
+    env = gym.make("QuadConeTrack-v1", reference_preview=[0.25, 0.5, 1.0, 2.0])
+    assert env.observation_space.shape == (V1_LEN + 3 + 12,)
+    env = gym.make("QuadConeTrack-v1", reference_preview=[], action_history=2)
+    assert env.observation_space.shape == (V1_LEN + 3 + 16,)
+    obs, _ = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+
+
+def test_hover_infos_have_no_reference() -> None:
+    env = gym.make("QuadCone-v1")
+    _, info = env.reset(seed=0)
+    assert "reference" not in info
+    assert "reference" not in env.step(np.zeros(8, np.float32))[4]
+
+
+def test_every_client_steps_the_tracking_task() -> None:
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    check_env(gym.make("QuadConeTrack-v1").unwrapped)
+    sb3_check_env(gym.make("QuadConeTrack-v1"))
+    # The native vector env, made as gymnasium makes it, matches the single env sub-env by sub-env.
+    vec = gym.make_vec("QuadConeTrack-v1", num_envs=3, vectorization_mode="vector_entry_point")
+    assert isinstance(vec.unwrapped, QuadConeVectorEnv)
+    obs, infos = vec.reset(seed=10)
+    single = gym.make("QuadConeTrack-v1")
+    for i in range(3):
+        o, info = single.reset(seed=10 + i)
+        np.testing.assert_array_equal(obs[i], o)
+    actions = np.zeros((3, 8), np.float32)
+    for _ in range(20):
+        obs, _, _, _, infos = vec.step(actions)
+    o = single.reset(seed=12)[0]
+    for _ in range(20):
+        o, _, _, _, info = single.step(actions[2])
+    np.testing.assert_array_equal(obs[2], o)
+    np.testing.assert_array_equal(infos["reference"][2], info["reference"])
+    assert infos["_reference"].all()
+    # The SB3 VecEnv by env id, as make_vec_env would build it.
+    sb3 = QuadConeSB3VecEnv(2, env_id="QuadConeTrack-v1")
+    sb3.seed(12)
+    first = sb3.reset()
+    np.testing.assert_array_equal(first[0], single.reset(seed=12)[0])
+    sb3.step_async(np.zeros((2, 8), np.float32))
+    _, _, _, sb3_infos = sb3.step_wait()
+    assert sb3_infos[0]["reference"].shape == (3,)
