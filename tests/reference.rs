@@ -53,7 +53,7 @@ proptest! {
     #[test]
     fn every_drawn_reference_keeps_its_speed_and_acceleration_bounds(track in settings(), seed in any::<u64>()) {
         let r = track.draw(CENTRE, &mut ChaCha12Rng::seed_from_u64(seed));
-        prop_assert_eq!(r.at(0.0).position, CENTRE);
+        prop_assert!(norm(sub(r.at(0.0).position, CENTRE)) < 1e-12);
         let h = 1e-4;
         for i in 0..600 {
             let t = 0.1 * i as f64;

@@ -52,7 +52,7 @@ def test_the_same_seed_draws_the_same_reference() -> None:
     n = min(len(refs[5]), len(refs[6]))
     assert not np.allclose(refs[5][:n], refs[6][:n])
     # The reference moves, from the target.
-    np.testing.assert_array_equal(refs[5][0], [0.0, 0.0, 1.0])
+    np.testing.assert_allclose(refs[5][0], [0.0, 0.0, 1.0], atol=1e-12)
     assert np.linalg.norm(refs[5][-1] - refs[5][0]) > 0.01
 
 
@@ -156,3 +156,46 @@ def test_every_client_steps_the_tracking_task() -> None:
     sb3.step_async(np.zeros((2, 8), np.float32))
     _, _, _, sb3_infos = sb3.step_wait()
     assert sb3_infos[0]["reference"].shape == (3,)
+
+
+def test_a_copy_mid_episode_continues_the_same_reference() -> None:
+    import copy
+    import pickle
+
+    env = gym.make("QuadConeTrack-v1", reference="smooth")
+    env.reset(seed=21)
+    actions = np.random.default_rng(0).uniform(-0.2, 0.2, (60, 8)).astype(np.float32)
+    for a in actions[:30]:
+        env.step(a)
+    copies = [copy.deepcopy(env), pickle.loads(pickle.dumps(env))]
+    for a in actions[30:]:
+        want = env.step(a)
+        for c in copies:
+            got = c.step(a)
+            np.testing.assert_array_equal(got[0], want[0])
+            np.testing.assert_array_equal(got[4]["reference"], want[4]["reference"])
+            assert got[1] == want[1]
+
+
+def test_the_evaluation_reports_the_tilt_after_the_start_has_settled() -> None:
+    """``track_tilt``: the largest tilt from t = 2 s on, here against the true attitude of a rollout (v0's
+    vehicle, no sensor noise), by the one-env loop and the batched runner alike; hover episodes have none."""
+    from quadcone_gym.evaluation import evaluate
+    from quadcone_gym.evaluation.runner import run_episode
+
+    kwargs: dict[str, Any] = {"preset": "v0", "mode": "healthy", "terminate_distance": 100.0}
+    env = gym.make("QuadConeTrack-v1", **kwargs)
+    tilts = []
+    env.reset(seed=1000)
+    for _ in range(1000):
+        env.step(env.unwrapped.open_loop_action())
+        w, x, y, z = env.unwrapped.state()[6:10] / np.linalg.norm(env.unwrapped.state()[6:10])
+        tilts.append(np.degrees(np.arccos(1 - 2 * (x * x + y * y))))
+    one = run_episode(env, lambda obs, e: e.unwrapped.open_loop_action(), 1000)
+    batched = evaluate("open_loop", "QuadConeTrack-v1", [1000, 1001], **kwargs)
+    assert one.track_tilt == batched.episodes[0].track_tilt
+    assert one.track_tilt == pytest.approx(max(tilts[199:]), abs=0.02)
+    assert one.track_tilt < one.max_tilt  # the start's tilt (up to 5 deg) is left out
+    assert batched.summary["track_tilt_mean"] > 0
+    hover = evaluate("open_loop", "QuadCone-v0", [1000], mode="healthy")
+    assert hover.episodes[0].track_tilt is None and "track_tilt" not in hover.records()[0]

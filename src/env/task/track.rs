@@ -12,7 +12,7 @@
 //!   bounds Σ_j |a_jk|·ω_jk (speed), Σ_j |a_jk|·ω_jk² (acceleration) over the three axes, and the reach
 //!   2·Σ_j |a_jk| per axis meet `speed_max`, `accel_max` and `extent` (the tightest of the three binds).
 //!
-//! Both start at the target c, r(0) = c, where the vehicle's start is drawn. A constant reference
+//! Both start at the target c, r(0) = c (to rounding), where the vehicle's start is drawn. A constant reference
 //! (`constant`) is the hover task's goal.
 
 use std::f64::consts::TAU;
@@ -190,12 +190,7 @@ impl Track {
                         *a *= scale;
                     }
                 }
-                Reference::Smooth {
-                    centre,
-                    amplitude,
-                    omega,
-                    phase,
-                }
+                Reference::smooth(centre, amplitude, omega, phase)
             }
         }
     }
@@ -239,6 +234,9 @@ pub enum Reference {
         amplitude: [[f64; 3]; HARMONICS],
         omega: [[f64; 3]; HARMONICS],
         phase: [[f64; 3]; HARMONICS],
+        /// centre − Σ_j a_jk·sin φ_jk, derived once (`Reference::smooth`), so that r(t) is origin +
+        /// Σ_j a_jk·sin(ω_jk·t + φ_jk).
+        origin: [f64; 3],
     },
 }
 
@@ -249,6 +247,25 @@ impl Default for Reference {
 }
 
 impl Reference {
+    /// A smooth path through `centre` (indexed [harmonic][axis]).
+    pub fn smooth(
+        centre: [f64; 3],
+        amplitude: [[f64; 3]; HARMONICS],
+        omega: [[f64; 3]; HARMONICS],
+        phase: [[f64; 3]; HARMONICS],
+    ) -> Reference {
+        let origin = std::array::from_fn(|k| {
+            centre[k] - (0..HARMONICS).map(|j| amplitude[j][k] * phase[j][k].sin()).sum::<f64>()
+        });
+        Reference::Smooth {
+            centre,
+            amplitude,
+            omega,
+            phase,
+            origin,
+        }
+    }
+
     /// r(t) and ṙ(t).
     #[inline]
     pub fn at(&self, t: f64) -> Goal {
@@ -262,7 +279,7 @@ impl Reference {
                 e2,
             } => {
                 let (s1, c1) = (omega * t).sin_cos();
-                let (s2, c2) = (2.0 * omega * t).sin_cos();
+                let (s2, c2) = (2.0 * s1 * c1, c1 * c1 - s1 * s1);
                 let (p1, p2) = (a * s1, 0.5 * a * s2);
                 let (v1, v2) = (a * omega * c1, a * omega * c2);
                 Goal {
@@ -271,16 +288,17 @@ impl Reference {
                 }
             }
             Reference::Smooth {
-                centre,
                 amplitude,
                 omega,
                 phase,
+                origin,
+                ..
             } => {
-                let mut g = Goal::fixed(*centre);
+                let mut g = Goal::fixed(*origin);
                 for j in 0..HARMONICS {
                     for k in 0..3 {
                         let (s, c) = (omega[j][k] * t + phase[j][k]).sin_cos();
-                        g.position[k] += amplitude[j][k] * (s - phase[j][k].sin());
+                        g.position[k] += amplitude[j][k] * s;
                         g.velocity[k] += amplitude[j][k] * omega[j][k] * c;
                     }
                 }
@@ -305,6 +323,7 @@ impl Reference {
                 amplitude,
                 omega,
                 phase,
+                ..
             } => {
                 let mut v = [&[2.0][..], centre].concat();
                 for block in [amplitude, omega, phase] {
@@ -337,12 +356,7 @@ impl Reference {
             }),
             (Some(2), n) if n == 4 + 3 * h => {
                 let block = |b: usize| -> [[f64; 3]; HARMONICS] { std::array::from_fn(|j| three(4 + b * h + 3 * j)) };
-                Ok(Reference::Smooth {
-                    centre: three(1),
-                    amplitude: block(0),
-                    omega: block(1),
-                    phase: block(2),
-                })
+                Ok(Reference::smooth(three(1), block(0), block(1), block(2)))
             }
             _ => Err(bad()),
         }
