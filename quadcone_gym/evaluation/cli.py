@@ -9,7 +9,6 @@ import argparse
 import shlex
 import sys
 import time
-from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -30,7 +29,7 @@ from .report import (
     training_record,
     write_report,
 )
-from .runner import Trace, evaluate_mode, summarize
+from .runner import Trace, episode_dict, evaluate_mode, summarize
 from .suite import SUITE_CONTROLLERS, SWEEP_VALUES, run_suite
 
 #: The template of ``--report`` (``train/results_template.md`` of the source tree).
@@ -164,7 +163,7 @@ def main(argv: list[str] | None = None) -> int:
                    "command": row_command(mode, controller, model_str, args.episodes, not args.no_normalization),
                    **extra,
                    "wall_time_s": round(time.time() - start, 1),
-                   "episodes": [asdict(e) for e in episodes]}
+                   "episodes": [episode_dict(e) for e in episodes]}
             rows.append(row)
             print(f"{mode:16s} {controller:10s} success {100 * row['success_rate']:5.1f} %  "
                   f"return {row['return_mean']:7.1f} ± {row['return_std']:6.1f}  "

@@ -10,7 +10,9 @@ other (`PPOPolicy` with ``rowwise=True``, the open-loop inputs) every record is 
 Per episode: ``ret`` (sum of the env's reward), ``survived`` (reached the time limit without termination),
 ``success`` (`protocol.is_success`), ``pos_rms`` (RMS of the distances to the target at the reset and after
 every step, m), ``max_tilt`` (largest angle between body Z and world Z, deg, from ``obs[14]``), ``steps``,
-``max_distance``, ``fault_time`` and ``action_rate``.
+``max_distance``, ``fault_time`` and ``action_rate``. With the tracking task (``QuadConeTrack-v1``) the distances
+are to the reference r(t): ``pos_rms`` and ``max_distance`` are EVALUATION.md's ``track_rms`` and ``track_max``,
+and ``track_tilt`` is the largest tilt from t = 2 s on (`TRACK_SETTLE`), after the start's own tilt has settled.
 """
 
 from __future__ import annotations
@@ -32,11 +34,13 @@ from quadcone_gym._cli import spec_kwargs
 from ..protocol import ENV_ID, PROTOCOL_SEEDS, is_success
 from .policies import Policy, as_policy, load_policy
 
-__all__ = ["COS_TILT_INDEX", "Episode", "Evaluation", "Trace", "evaluate", "evaluate_batched", "evaluate_mode",
-           "run_episode", "summarize", "tilt_deg"]
+__all__ = ["COS_TILT_INDEX", "TRACK_SETTLE", "Episode", "Evaluation", "Trace", "episode_dict", "evaluate",
+           "evaluate_batched", "evaluate_mode", "run_episode", "summarize", "tilt_deg"]
 
 #: The (3, 3) entry of the row-major body-to-world rotation matrix in the observation: cos of the tilt.
 COS_TILT_INDEX = observation_index("rotation") + 8
+#: The tracking task's ``track_tilt`` is the largest tilt from this instant on [s] (EVALUATION.md).
+TRACK_SETTLE = 2.0
 
 
 class StepPolicy(Protocol):
@@ -61,6 +65,17 @@ class Episode:
     #: Mean over the episode's steps after the first of mean_k |a_k(t) - a_k(t-1)|, the action (in
     #: [-1, 1]) moving from one control step to the next.
     action_rate: float | None = None
+    #: The tracking task: the largest tilt from `TRACK_SETTLE` on (deg); None for hover, or an episode that
+    #: ended before it.
+    track_tilt: float | None = None
+
+
+def episode_dict(e: Episode) -> dict[str, Any]:
+    """An episode as ``results.json`` writes it: its fields, ``track_tilt`` only for the tracking task."""
+    d = asdict(e)
+    if d["track_tilt"] is None:
+        del d["track_tilt"]
+    return d
 
 
 @dataclass
@@ -79,10 +94,11 @@ def tilt_deg(obs: NDArray[np.float32]) -> float:
 
 
 def episode_record(seed: int, ret: float, survived: bool, distances: NDArray[np.float64], max_tilt: float,
-                   steps: int, fault_time: float, action_change: float) -> Episode:
+                   steps: int, fault_time: float, action_change: float, track_tilt: float | None = None) -> Episode:
     """The record of one flown episode from its distances (at the reset and after every step), largest tilt,
     summed action change and the env's ``fault_time`` (negative or nan: no fault)."""
     return Episode(
+        track_tilt=track_tilt,
         seed=seed, ret=ret, survived=survived, success=is_success(survived, float(distances.max())),
         pos_rms=float(np.sqrt(np.mean(distances**2))), max_tilt=max_tilt, steps=steps,
         max_distance=float(distances.max()),
@@ -122,8 +138,15 @@ def run_episode(env: gym.Env[Any, Any], policy: StepPolicy, seed: int, trace: Tr
             trace.tilt.append(tilts[-1])
             trace.rates.append([float(v) for v in info["applied_rates"]])
     survived = bool(truncated and not terminated)
+    settle = settle_step(env)
+    track_tilt = float(max(tilts[settle:])) if "reference" in info and len(tilts) > settle else None
     return episode_record(seed, ret, survived, np.asarray(distances), float(max(tilts)), steps,
-                          float(info["fault_time"]), action_change)
+                          float(info["fault_time"]), action_change, track_tilt)
+
+
+def settle_step(env: Any) -> int:
+    """The control step of `TRACK_SETTLE` in ``env``'s episodes."""
+    return round(TRACK_SETTLE / float(env.unwrapped._core.control_dt))
 
 
 def evaluate_mode(mode: str, policy: Any, seeds: list[int], trace_seeds: tuple[int, ...] = (),
@@ -164,6 +187,7 @@ def evaluate_batched(mode: str | None, policy: Policy, seeds: list[int], trace_s
     cos_tilt = np.ones((k, limit + 1), dtype=np.float32)
     distances[:, 0] = info["distance"]
     cos_tilt[:, 0] = obs[:, COS_TILT_INDEX]
+    tracking = "reference" in info
     rets = np.zeros(k)
     steps = np.zeros(k, dtype=np.int64)
     done = np.zeros(k, dtype=bool)
@@ -199,20 +223,26 @@ def evaluate_batched(mode: str | None, policy: Policy, seeds: list[int], trace_s
         survived[ended] = truncated[ended] & ~terminated[ended]
         fault_times[ended] = info["fault_time"][ended]
         done |= ended
+    settle = settle_step(envs)
     envs.close()
+
+    def largest_tilt(cos: NDArray[np.float32]) -> float:
+        # tilt_deg decreases with cos tilt: the largest tilt is that of the smallest cos tilt.
+        return tilt_deg(np.array([0.0] * COS_TILT_INDEX + [cos.min()], dtype=np.float32))
+
     episodes = []
     for i, seed in enumerate(seeds):
-        # tilt_deg decreases with cos tilt: the largest tilt is that of the smallest cos tilt.
-        max_tilt = tilt_deg(np.array([0.0] * COS_TILT_INDEX + [cos_tilt[i, : steps[i] + 1].min()],
-                                     dtype=np.float32))
+        flown = cos_tilt[i, : steps[i] + 1]
+        track_tilt = largest_tilt(flown[settle:]) if tracking and len(flown) > settle else None
         episodes.append(episode_record(seed, float(rets[i]), bool(survived[i]), distances[i, : steps[i] + 1],
-                                       max_tilt, int(steps[i]), float(fault_times[i]), float(action_change[i])))
+                                       largest_tilt(flown), int(steps[i]), float(fault_times[i]),
+                                       float(action_change[i]), track_tilt))
     return episodes, {seeds[i]: tr for i, tr in traced.items()}
 
 
 def summarize(episodes: list[Episode]) -> dict[str, float]:
     """The aggregates of a row: mean and std of the return, success and survival rates, mean pos_rms,
-    max_tilt and (when any episode has one) action_rate."""
+    max_tilt and (when any episode has one) action_rate and track_tilt."""
     rets = np.array([e.ret for e in episodes])
     return {
         "return_mean": float(rets.mean()),
@@ -223,6 +253,8 @@ def summarize(episodes: list[Episode]) -> dict[str, float]:
         "max_tilt_mean": float(np.mean([e.max_tilt for e in episodes])),
         **({"action_rate_mean": float(np.mean(rates))}
            if (rates := [e.action_rate for e in episodes if e.action_rate is not None]) else {}),
+        **({"track_tilt_mean": float(np.mean(tilts))}
+           if (tilts := [e.track_tilt for e in episodes if e.track_tilt is not None]) else {}),
     }
 
 
@@ -240,7 +272,7 @@ class Evaluation:
 
     def records(self) -> list[dict[str, Any]]:
         """The episodes as dicts (as ``results.json`` writes them)."""
-        return [asdict(e) for e in self.episodes]
+        return [episode_dict(e) for e in self.episodes]
 
 
 def evaluate(policy: Any, env_id: str = ENV_ID, seeds: Iterable[int] = PROTOCOL_SEEDS, *,

@@ -10,7 +10,6 @@ import argparse
 import shlex
 import sys
 import time
-from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -22,7 +21,7 @@ from quadcone_gym._cli import file_error
 from ..protocol import FIRST_SEED, N_EPISODES, SUCCESS_DISTANCE, overlaps_protocol, seed_span
 from .policies import Policy, PPOPolicy, open_loop_policy
 from .report import display_path, refill, save_png, training_record
-from .runner import Episode, evaluate_batched, summarize
+from .runner import Episode, episode_dict, evaluate_batched, summarize
 
 SUITE_ENV_ID = "QuadCone-v1"
 SUITE_CONTROLLERS = ("robust", "v0_rotor_loss", "open_loop")
@@ -107,7 +106,7 @@ def episode_columns(episodes: list[Episode]) -> dict[str, list[Any]]:
     def short(v: Any) -> Any:
         return float(f"{v:.6g}") if isinstance(v, float) else v
 
-    records = [asdict(e) for e in episodes]
+    records = [episode_dict(e) for e in episodes]
     return {k: [short(r[k]) for r in records] for k in records[0]} if records else {}
 
 
