@@ -1,7 +1,7 @@
 """quadcone-gym: the quad-cone-rotor (Shen, Ma, Tsuchiya) as a Gymnasium environment.
 
-Importing the package registers ``QuadCone-v0`` (the paper's ideal vehicle, frozen) and ``QuadCone-v1``
-(the realistic scenario preset)::
+Importing the package registers ``QuadCone-v0`` (the paper's ideal vehicle, frozen), ``QuadCone-v1`` (the
+realistic scenario preset, frozen) and ``QuadConeTrack-v1`` (v1 following a moving reference)::
 
     import gymnasium as gym
     import quadcone_gym

@@ -25,7 +25,7 @@ def test_readme_python_example_runs_on_its_own(index: int) -> None:
     pytest.importorskip("stable_baselines3")
     namespace: dict = {}
     exec(compile(PYTHON_BLOCKS[index], f"{README} (Python block {index + 1})", "exec"), namespace)  # noqa: S102
-    if "info" in namespace and "applied_rates" in namespace["info"]:  # the open-loop fault hover's step
+    if "open_loop_action" in PYTHON_BLOCKS[index]:  # the block stepping the open-loop fault hover
         assert namespace["info"]["applied_rates"][4:].tolist() == [0.0] * 4
 
 

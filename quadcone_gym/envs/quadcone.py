@@ -181,7 +181,7 @@ def open_loop_actions(core: Any) -> NDArray[np.float32]:
 class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     r"""Hover the quad-cone-rotor at a target with healthy rotors, after losing rotor motors, or through
     that loss mid-flight; in `QuadCone-v1`, under the faults, lags, sensor errors, model errors and gusts
-    of a real vehicle.
+    of a real vehicle; in `QuadConeTrack-v1` (`task="track"`), follow a moving reference instead.
 
     ## Description
     The quad-cone-rotor (Shen, Ma, Tsuchiya) is a tilt quadrotor: each of its four propellers sits on a
@@ -240,10 +240,19 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     still on their way to the motors. Reward, termination
     and `info["distance"]` always use the true state, at once.
 
+    With `task="track"` (`QuadConeTrack-v1`) each episode draws a reference r(t) (`reference`: a
+    figure-eight or a smooth random path through the target, speed and acceleration bounded by
+    `reference_speed_max` and `reference_accel_max`), drawn after every other part of the episode. The
+    position error is measured to r(t), and the sensed part is followed by `reference_velocity` ṙ(t) (3
+    entries) and `reference_preview`, r(t + τ) − r(t) for each τ of the keyword `reference_preview` (3
+    entries each), before the action history. `info["reference"]` is r(t) (docs/tracking.md).
+
     ## Rewards
     Per step: `r = 1 − ‖p − p_target‖ − 0.1‖v‖ − 0.02‖ω_B‖ − 0.5(1 − cos tilt)`, tilt being the angle
-    between body Z and world Z. `info["reward_terms"]` gives the five terms (`alive`, `position`,
-    `velocity`, `body_rate`, `tilt`); their sum is the reward. A diverged step gets reward 0.
+    between body Z and world Z; with the tracking task `r = 1 − w_p‖p − r(t)‖ − w_v‖v − ṙ(t)‖ − ...`. The
+    weights are the keywords `reward_position`, `reward_velocity`, `reward_body_rate`, `reward_tilt`.
+    `info["reward_terms"]` gives the five terms (`alive`, `position`, `velocity`, `body_rate`, `tilt`);
+    their sum is the reward. A diverged step gets reward 0.
 
     ## Starting State
     Drawn from the seed of `reset(seed=...)` by a per-environment Rust generator: position target ±0.1 m
@@ -263,7 +272,7 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     masks.
 
     ## Episode End
-    Termination: the distance to the target exceeds `terminate_distance` (default 2 m), or the state
+    Termination: the distance to the target (to r(t) when tracking) exceeds `terminate_distance` (2 m), or the state
     diverges (non-finite, or beyond 1e6 in any entry): then `info["diverged"]` is True, the state and
     observation stay at the last finite step, and the reward is 0. Truncation: the time limit only,
     1000 steps = 10 s (`max_episode_steps` of the registration).
@@ -271,7 +280,7 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ## Arguments
     ```python
     import gymnasium as gym
-    import quadcone_gym  # registers QuadCone-v0 and QuadCone-v1
+    import quadcone_gym  # registers QuadCone-v0, QuadCone-v1 and QuadConeTrack-v1
     env = gym.make("QuadCone-v0", mode="rotor_loss", render_mode="rgb_array")
     env = gym.make("QuadCone-v1")                      # the realistic preset
     env = gym.make("QuadCone-v1", gust_max=0.0)        # ... without gusts
@@ -294,6 +303,8 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
       observation with measured motor rates and a fault flag per arm (38 entries).
     - keywords `observation_delay`, `action_delay_range` and `observation_delay_range` (off by default in
       v0 and v1, which stay bitwise as released): the loop latency, fixed or drawn per episode.
+    - `QuadConeTrack-v1`: v1 with `task="track"`; the keywords `task`, `reference*` and `reward_*` (v0 and v1
+      keep their defaults and stay bitwise as released).
     - v0: initial release; frozen: its spaces, defaults and trajectories stay bitwise as released.
     """
 
