@@ -199,3 +199,38 @@ def test_the_evaluation_reports_the_tilt_after_the_start_has_settled() -> None:
     assert batched.summary["track_tilt_mean"] > 0
     hover = evaluate("open_loop", "QuadCone-v0", [1000], mode="healthy")
     assert hover.episodes[0].track_tilt is None and "track_tilt" not in hover.records()[0]
+
+
+def test_the_hover_policy_flies_a_constant_reference_as_it_hovers() -> None:
+    """The suite's reference row: the robust hover policy on the tracking task sees the hover observation's
+    columns; with a constant reference its episodes are bitwise those it flies on QuadCone-v1."""
+    from quadcone_gym.evaluation.runner import evaluate_batched
+    from quadcone_gym.evaluation.suite import SUITE_MODELS, suite_policy
+
+    kwargs = {"action_history": 4, "failed_rotors": [2]}
+    hover, _ = evaluate_batched(None, suite_policy("robust", SUITE_MODELS), [20000, 20001], env_kwargs=kwargs,
+                                env_id="QuadCone-v1")
+    on_track, _ = evaluate_batched(None, suite_policy("robust", SUITE_MODELS, env_id="QuadConeTrack-v1"),
+                                   [20000, 20001], env_id="QuadConeTrack-v1",
+                                   env_kwargs={**kwargs, "reference": "constant"})
+    for h, t in zip(hover, on_track, strict=True):
+        assert (h.ret, h.pos_rms, h.steps, h.max_tilt) == (t.ret, t.pos_rms, t.steps, t.max_tilt)
+    assert hover[0].steps > 100
+
+
+def test_the_suite_runs_the_tracking_task_with_its_own_controllers(tmp_path: Any, capsys: Any) -> None:
+    import json
+
+    from quadcone_gym.evaluation.cli import main
+
+    with pytest.raises(SystemExit):
+        main(["--suite", "--env-id", "QuadConeTrack-v1", "--controllers", "v0_rotor_loss", "--out", str(tmp_path)])
+    assert "--controllers on QuadConeTrack-v1 must be among track, robust, open_loop" in capsys.readouterr().err
+    assert main(["--suite", "--env-id", "QuadConeTrack-v1", "--controllers", "open_loop", "--patterns", "none",
+                 "--conditions", "defaults", "--sweeps", "none", "--episodes", "2", "--first-seed", "20000",
+                 "--out", str(tmp_path)]) == 0
+    result = json.loads((tmp_path / "results.json").read_text())
+    assert result["env_id"] == "QuadConeTrack-v1"
+    (row,) = result["rows"]
+    assert "--env-id QuadConeTrack-v1" in row["command"] and "track_tilt_mean" in row
+    assert "track_tilt [deg]" in (tmp_path / "results.md").read_text()

@@ -30,7 +30,7 @@ from .report import (
     write_report,
 )
 from .runner import Trace, episode_dict, evaluate_mode, summarize
-from .suite import SUITE_CONTROLLERS, SWEEP_VALUES, run_suite
+from .suite import SUITE_CONTROLLERS, SUITE_ENV_ID, SUITE_TASKS, SWEEP_VALUES, run_suite
 
 #: The template of ``--report`` (``train/results_template.md`` of the source tree).
 DEFAULT_TEMPLATE = Path(__file__).resolve().parents[2] / "train" / "results_template.md"
@@ -59,6 +59,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--suite", action="store_true",
                    help="the robustness suite on QuadCone-v1: --patterns x --conditions, and --sweeps; "
                         "--model takes NAME=PATH with NAME robust or v0_rotor_loss")
+    p.add_argument("--env-id", choices=tuple(SUITE_TASKS), default=SUITE_ENV_ID,
+                   help=f"--suite: the env of the rows (default {SUITE_ENV_ID}; QuadConeTrack-v1: the tracking task)")
     p.add_argument("--patterns", nargs="+", default=list(scenarios.PATTERNS),
                    help="--suite: fault patterns (quadcone_gym.scenarios.PATTERNS)")
     p.add_argument("--conditions", nargs="+", default=list(scenarios.CONDITIONS),
@@ -97,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.suite and args.out == parser.get_default("out"):
         args.out = Path("docs/robust_policy")
     if args.controllers is None:
-        args.controllers = list(SUITE_CONTROLLERS if args.suite else CONTROLLERS)
+        args.controllers = list(SUITE_TASKS[args.env_id] if args.suite else CONTROLLERS)
     if not 1 <= args.episodes <= N_EPISODES:
         parser.error(f"--episodes must be in 1..{N_EPISODES} (reset seeds {seed_span()}), got {args.episodes}")
     if args.plot_episodes < 0:

@@ -23,8 +23,8 @@ from numpy.typing import NDArray
 
 from quadcone_gym import artifacts
 
-__all__ = ["CallablePolicy", "OnnxPolicy", "OpenLoopPolicy", "PPOPolicy", "Policy", "ZeroPolicy", "as_policy",
-           "load_policy", "open_loop_policy", "rowwise_linear", "vecnormalize_path", "zero_policy"]
+__all__ = ["CallablePolicy", "ColumnsPolicy", "OnnxPolicy", "OpenLoopPolicy", "PPOPolicy", "Policy", "ZeroPolicy",
+           "as_policy", "load_policy", "open_loop_policy", "rowwise_linear", "vecnormalize_path", "zero_policy"]
 
 
 @runtime_checkable
@@ -163,6 +163,21 @@ class CallablePolicy:
             raise ValueError(f"the policy returned actions of shape {out.shape} for {len(obs)} observations; "
                              f"expected ({len(obs)}, 8)" + ("" if self.batched else " (8 per observation)"))
         return out
+
+    def __call__(self, obs: NDArray[np.float32], env: gym.Env[Any, Any]) -> NDArray[np.float32]:
+        return self.batch(obs[None, :], env)[0]
+
+
+class ColumnsPolicy:
+    """A policy flown on some columns of a wider observation: ``inner`` sees ``obs[:, columns]`` (e.g. the hover
+    policy on the tracking task, without the reference's entries)."""
+
+    def __init__(self, inner: Policy, columns: list[int]) -> None:
+        self.inner = inner
+        self.columns = np.asarray(columns, dtype=np.intp)
+
+    def batch(self, obs: NDArray[np.float32], envs: Any) -> NDArray[np.float32]:
+        return self.inner.batch(np.ascontiguousarray(obs[:, self.columns]), envs)
 
     def __call__(self, obs: NDArray[np.float32], env: gym.Env[Any, Any]) -> NDArray[np.float32]:
         return self.batch(obs[None, :], env)[0]

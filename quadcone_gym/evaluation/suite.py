@@ -1,7 +1,11 @@
-"""The robustness suite (EVALUATION.md, "Robustness rows"): ``QuadCone-v1``, every fault pattern of
-`quadcone_gym.scenarios.PATTERNS` under every condition of `scenarios.CONDITIONS`, and sweeps of one realism
-part each to the first value where success falls below 50 %; its rows, reports and plot (``train/evaluate.py
---suite``).
+"""The robustness suite (EVALUATION.md, "Robustness rows"): ``QuadCone-v1`` (or a task past hover,
+``QuadConeTrack-v1``: ``--env-id``), every fault pattern of `quadcone_gym.scenarios.PATTERNS` under every
+condition of `scenarios.CONDITIONS`, and sweeps of one realism part each to the first value where success falls
+below 50 %; its rows, reports and plot (``train/evaluate.py --suite``).
+
+On the tracking task the hover policy ``robust`` is a reference row: it flies on the entries of the
+observation it was trained on (v1's, with the position error to r(t), and its action history), without the
+reference's velocity and preview (`ColumnsPolicy`).
 """
 
 from __future__ import annotations
@@ -15,22 +19,31 @@ from typing import Any
 
 import numpy as np
 
-from quadcone_gym import artifacts, scenarios
+from quadcone_gym import _core, artifacts, scenarios
 from quadcone_gym._cli import file_error
+from quadcone_gym.envs import ENV_PRESETS
 
 from ..protocol import FIRST_SEED, N_EPISODES, SUCCESS_DISTANCE, overlaps_protocol, seed_span
-from .policies import Policy, PPOPolicy, open_loop_policy
+from .policies import ColumnsPolicy, Policy, PPOPolicy, open_loop_policy
 from .report import display_path, refill, save_png, training_record
 from .runner import Episode, episode_dict, evaluate_batched, summarize
 
 SUITE_ENV_ID = "QuadCone-v1"
-SUITE_CONTROLLERS = ("robust", "v0_rotor_loss", "open_loop")
-SUITE_MODELS = {"robust": Path("models/robust/model.zip"), "v0_rotor_loss": Path("models/rotor_loss/model.zip")}
+#: The envs the suite runs, each with its controllers (the first is the task's own policy).
+SUITE_TASKS: dict[str, tuple[str, ...]] = {
+    SUITE_ENV_ID: ("robust", "v0_rotor_loss", "open_loop"),
+    "QuadConeTrack-v1": ("track", "robust", "open_loop"),
+}
+SUITE_CONTROLLERS = tuple(dict.fromkeys(c for cs in SUITE_TASKS.values() for c in cs))
+SUITE_MODELS = {"robust": Path("models/robust/model.zip"), "v0_rotor_loss": Path("models/rotor_loss/model.zip"),
+                "track": Path("models/track/model.zip")}
+#: The env each trained controller flies as trained: its policy reads that env's observation.
+CONTROLLER_ENV = {"robust": SUITE_ENV_ID, "v0_rotor_loss": SUITE_ENV_ID, "track": "QuadConeTrack-v1"}
 #: Keyword arguments a controller needs beside the row's: the v0 policy reads v0's observation layout.
 CONTROLLER_KWARGS: dict[str, dict[str, Any]] = {"v0_rotor_loss": {"observation": "v0"}}
 #: The keywords that shape the observation: a trained controller's rows take its training's values of these
 #: (e.g. the robust policy's ``action_history``), since its network reads that observation.
-OBSERVATION_KEYWORDS = ("observation", "action_history")
+OBSERVATION_KEYWORDS = ("observation", "action_history", "reference_preview")
 
 
 def controller_kwargs(controller: str, models: dict[str, Path]) -> dict[str, Any]:
@@ -77,17 +90,40 @@ def sweep_kwargs(part: str, value: float) -> dict[str, Any]:
     raise ValueError(f"part must be one of {', '.join(SWEEP_VALUES)}, got {part!r}")
 
 
-def suite_policy(controller: str, models: dict[str, Path], normalization: bool = True) -> Policy:
+def suite_policy(controller: str, models: dict[str, Path], normalization: bool = True,
+                 env_id: str = SUITE_ENV_ID) -> Policy:
+    """The controller as the suite flies it on ``env_id``: a trained one on the observation it was trained on."""
     if controller == "open_loop":
         return open_loop_policy
-    kwargs = {"preset": "v1", **controller_kwargs(controller, models)}
-    return PPOPolicy(models[controller], normalization=normalization, env_kwargs=kwargs, rowwise=False)
+    own = CONTROLLER_ENV[controller]
+    kwargs = {**ENV_PRESETS[own], **controller_kwargs(controller, models)}
+    policy = PPOPolicy(models[controller], normalization=normalization, env_kwargs=kwargs, rowwise=False)
+    if own == env_id:
+        return policy
+    # A hover policy on a task past hover: the entries of the task's observation that the hover observation has.
+    task_kwargs = {**ENV_PRESETS[env_id], **controller_kwargs(controller, models)}
+    return ColumnsPolicy(policy, shared_columns(task_kwargs, kwargs))
+
+
+def shared_columns(task_kwargs: dict[str, Any], own_kwargs: dict[str, Any]) -> list[int]:
+    """The columns of the observation of an env made with ``task_kwargs`` that make up, block by block, the
+    observation of one made with ``own_kwargs``."""
+    task = {name: (start, n) for name, start, n, *_ in _core.EnvCoreHandle(1, 1, 0, **task_kwargs).observation_layout()}
+    columns: list[int] = []
+    for name, _, n, *_ in _core.EnvCoreHandle(1, 1, 0, **own_kwargs).observation_layout():
+        start, width = task.get(name, (0, -1))
+        if width != n:
+            raise ValueError(f"the observation of {task_kwargs} has no block {name!r} of {n} entries, which the "
+                             f"observation of {own_kwargs} has")
+        columns += range(start, start + n)
+    return columns
 
 
 def suite_command(controller: str, models: dict[str, Path], episodes: int, *, pattern: str | None = None,
-                  condition: str | None = None, sweep: str | None = None) -> str:
+                  condition: str | None = None, sweep: str | None = None, env_id: str = SUITE_ENV_ID) -> str:
     """The command that reproduces one row (or one sweep) of the suite alone."""
-    cmd = ["python", "train/evaluate.py", "--suite", "--controllers", controller]
+    cmd = ["python", "train/evaluate.py", "--suite", *(["--env-id", env_id] if env_id != SUITE_ENV_ID else []),
+           "--controllers", controller]
     if pattern is not None:
         cmd += ["--patterns", pattern, "--conditions", str(condition), "--sweeps", "none"]
     else:
@@ -117,10 +153,14 @@ def run_suite(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         if not sep or name not in SUITE_MODELS:
             parser.error(f"--model expects NAME=PATH with NAME in {', '.join(SUITE_MODELS)}, got {item!r}")
         models[name] = Path(path)
-    controllers = [c for c in args.controllers if c in SUITE_CONTROLLERS]
+    env_id = args.env_id
+    allowed_controllers = SUITE_TASKS[env_id]
+    controllers = [c for c in args.controllers if c in allowed_controllers]
     if controllers != list(args.controllers):
-        parser.error(f"--suite: --controllers must be among {', '.join(SUITE_CONTROLLERS)}, got "
+        parser.error(f"--suite: --controllers on {env_id} must be among {', '.join(allowed_controllers)}, got "
                      f"{' '.join(args.controllers)}")
+    if args.readme and env_id != SUITE_ENV_ID:
+        parser.error(f"--readme refills the robust policy's report, of {SUITE_ENV_ID}; not with --env-id {env_id}")
     conditions = [] if args.conditions == ["none"] else list(args.conditions)
     patterns = list(args.patterns) if conditions else []
     for what, given, allowed in (("--patterns", patterns, scenarios.PATTERNS),
@@ -136,7 +176,7 @@ def run_suite(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         if c in models and not models[c].is_file():
             file_error(parser, f"--model: no trained policy for {c} at {models[c]}")
         try:
-            policies[c] = suite_policy(c, models, not args.no_normalization)
+            policies[c] = suite_policy(c, models, not args.no_normalization, env_id)
             extra[c] = controller_kwargs(c, models)
             if c in models:
                 training_record(models[c])
@@ -155,11 +195,12 @@ def run_suite(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
             for cond in conditions:
                 start = time.time()
                 kwargs = {**scenarios.pattern(pattern), **scenarios.condition(cond), **extra[c]}
-                episodes, _ = evaluate_batched(None, policies[c], seeds, env_id=SUITE_ENV_ID, env_kwargs=kwargs)
+                episodes, _ = evaluate_batched(None, policies[c], seeds, env_id=env_id, env_kwargs=kwargs)
                 row = {"controller": c, "pattern": pattern, "condition": cond,
                        "beyond_training": scenarios.beyond_training(cond), "target": suite_target(pattern, cond),
                        **summarize(episodes), "env_kwargs": kwargs,
-                       "command": suite_command(c, models, args.episodes, pattern=pattern, condition=cond),
+                       "command": suite_command(c, models, args.episodes, pattern=pattern, condition=cond,
+                                                env_id=env_id),
                        "wall_time_s": round(time.time() - start, 1),
                        **({"episodes": episode_columns(episodes)} if c == "robust" else {})}
                 rows.append(row)
@@ -172,16 +213,16 @@ def run_suite(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
             points: list[dict[str, Any]] = []
             for value in SWEEP_VALUES[part]:
                 kwargs = {**sweep_kwargs(part, value), **extra[c]}
-                episodes, _ = evaluate_batched(None, policies[c], seeds, env_id=SUITE_ENV_ID, env_kwargs=kwargs)
+                episodes, _ = evaluate_batched(None, policies[c], seeds, env_id=env_id, env_kwargs=kwargs)
                 points.append({"value": value, **summarize(episodes), "env_kwargs": kwargs})
                 print(f"{c:14s} sweep {part:6s} {value:<6g} success {100 * points[-1]['success_rate']:5.1f} %",
                       flush=True)
             breaks = next((p["value"] for p in points if p["success_rate"] < BREAK_SUCCESS), None)
             sweep_rows.append({"controller": c, "part": part, "unit": SWEEP_UNITS[part], "points": points,
                                "breaks_at": breaks,
-                               "command": suite_command(c, models, args.episodes, sweep=part)})
+                               "command": suite_command(c, models, args.episodes, sweep=part, env_id=env_id)})
     result = {
-        "protocol": "EVALUATION.md (robustness rows)", "env_id": SUITE_ENV_ID, "seeds": [seeds[0], seeds[-1]],
+        "protocol": "EVALUATION.md (robustness rows)", "env_id": env_id, "seeds": [seeds[0], seeds[-1]],
         "episodes": args.episodes, "success_distance_m": SUCCESS_DISTANCE, "command": command,
         "models": {c: display_path(models[c]) for c in controllers if c in models},
         "training": {c: training_record(models[c]) for c in controllers if c in models},
@@ -326,12 +367,17 @@ def suite_markdown(result: dict[str, Any]) -> str:
             out.append(f"| {name}{' †' if scenarios.beyond_training(name) else ''} | "
                        f"`{scenarios.describe(kw) or '(v1 as it is)'}` |\n")
     if rows:
+        # The tracking task's rows: pos_rms is EVALUATION.md's track_rms, and track_tilt follows max_tilt.
+        tracks = any("track_tilt_mean" in r for r in rows)
+        tilt_head, tilt_rule = (" track_tilt [deg] |", "---|") if tracks else ("", "")
         out.append("\n### Rows\n\n| controller | pattern | condition | success | target | return (mean ± std) "
-                   "| pos_rms [m] | max_tilt [deg] | command |\n|---|---|---|---|---|---|---|---|---|\n")
+                   f"| pos_rms [m] | max_tilt [deg] |{tilt_head} command |\n|---|---|---|---|---|---|---|---|"
+                   f"{tilt_rule}---|\n")
         for r in rows:
+            tilt = f" {r.get('track_tilt_mean', float('nan')):.2f} |" if tracks else ""
             out.append(f"| {r['controller']} | {r['pattern']} | {r['condition']} | {pct(r['success_rate'])} % "
                        f"| {pct(r['target'])} % | {r['return_mean']:.1f} ± {r['return_std']:.1f} "
-                       f"| {r['pos_rms_mean']:.3f} | {r['max_tilt_mean']:.1f} | `{r['command']}` |\n")
+                       f"| {r['pos_rms_mean']:.3f} | {r['max_tilt_mean']:.1f} |{tilt} `{r['command']}` |\n")
     return "".join(out)
 
 
