@@ -1,0 +1,126 @@
+"""A trained hover policy as the start of a task past hover (``python -m quadcone_gym.training.widen``).
+
+The policy's networks and normalisation statistics are carried over to the task's wider observation (e.g.
+``QuadConeTrack-v1``'s reference velocity and preview): every weight that reads an entry the hover observation
+has keeps its value, every weight that reads a new entry is zero. The widened policy therefore flies the task
+as the hover policy flies it on the task's shared columns (`quadcone_gym.evaluation.ColumnsPolicy`), and
+``train.py --init-model <out>/model.zip`` trains on from there. The statistics of the new entries are measured
+on the task's own episodes (they do not depend on the vehicle's motion: the reference is the controller's
+own), those of the shared ones are the hover policy's.
+
+    python -m quadcone_gym.training.widen models/robust/model.zip runs/track_init --env-id QuadConeTrack-v1
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from quadcone_gym import artifacts
+from quadcone_gym._cli import file_error
+from quadcone_gym.envs import ENV_PRESETS
+from quadcone_gym.evaluation.suite import OBSERVATION_KEYWORDS, shared_columns
+
+__all__ = ["widen"]
+
+#: Episodes and steps sampled for the statistics of the new entries.
+SAMPLE_ENVS, SAMPLE_STEPS = 16, 1000
+
+
+def new_entry_statistics(env_id: str, kwargs: dict[str, Any], columns: list[int], seed: int = 0,
+                         ) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and variance of the observation entries outside ``columns``, over `SAMPLE_ENVS` whole episodes
+    of ``env_id`` (the zero action; no termination, so that every instant of the episode counts)."""
+    from quadcone_gym.sb3 import QuadConeSB3VecEnv
+
+    env = QuadConeSB3VecEnv(SAMPLE_ENVS, env_id=env_id, **{**kwargs, "terminate_distance": 100.0})
+    env.seed(seed)
+    rows = [np.asarray(env.reset())]
+    for _ in range(SAMPLE_STEPS - 1):
+        obs, *_ = env.step(np.zeros((SAMPLE_ENVS, 8), dtype=np.float32))
+        rows.append(np.asarray(obs))
+    data = np.concatenate(rows)
+    new = np.setdiff1d(np.arange(data.shape[1]), columns)
+    return data[:, new].mean(axis=0), data[:, new].var(axis=0)
+
+
+def widen(model_path: Path, out_dir: Path, env_id: str) -> Path:
+    """Writes ``out_dir/model.zip`` and its statistics: the policy ``model_path`` (trained on a hover env) for
+    ``env_id``. Returns the model's path."""
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from quadcone_gym.sb3 import QuadConeSB3VecEnv
+
+    own_id, recorded = artifacts.trained_env(model_path)
+    observation = {k: recorded[k] for k in OBSERVATION_KEYWORDS if k in recorded}
+    own_kwargs = {**ENV_PRESETS[own_id], **observation}
+    task_kwargs = {**ENV_PRESETS[env_id], **observation}
+    loaded = artifacts.load(model_path, QuadConeSB3VecEnv(1, env_id=own_id, **observation), normalization=True)
+    columns = shared_columns(task_kwargs, own_kwargs)
+    task_env = QuadConeSB3VecEnv(1, env_id=env_id, **observation)
+    n = int(np.prod(task_env.observation_space.shape or (0,)))
+    new = np.setdiff1d(np.arange(n), columns)
+
+    old_vn = loaded.vecnormalize
+    vn = VecNormalize(task_env, norm_obs=old_vn.norm_obs, norm_reward=old_vn.norm_reward, clip_obs=old_vn.clip_obs,
+                      clip_reward=old_vn.clip_reward, gamma=old_vn.gamma, epsilon=old_vn.epsilon)
+    rms: Any = vn.obs_rms  # one RunningMeanStd: the observation is a Box
+    rms.mean, rms.var = np.zeros(n), np.ones(n)
+    rms.mean[columns], rms.var[columns] = old_vn.obs_rms.mean, old_vn.obs_rms.var
+    rms.mean[new], rms.var[new] = new_entry_statistics(env_id, observation, columns)
+    rms.count = old_vn.obs_rms.count
+    vn.ret_rms = old_vn.ret_rms
+
+    old = loaded.model
+    model = PPO(type(old.policy), vn, policy_kwargs=old.policy_kwargs, gamma=old.gamma, seed=0, device="cpu")
+    state = old.policy.state_dict()
+    widened = {}
+    for key, value in model.policy.state_dict().items():
+        source = state[key]
+        if source.shape == value.shape:
+            widened[key] = source.clone()
+        elif source.ndim == 2 and source.shape[0] == value.shape[0] and source.shape[1] == len(columns):
+            # A first layer: the hover observation's columns at their places in the task's, zeros elsewhere.
+            w = torch.zeros_like(value)
+            w[:, torch.as_tensor(columns)] = source
+            widened[key] = w
+        else:
+            raise ValueError(f"{model_path}: parameter {key} of shape {tuple(source.shape)} does not fit "
+                             f"{tuple(value.shape)} in the policy for {env_id}")
+    model.policy.load_state_dict(widened)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path, _ = artifacts.save(model, out_dir / "model.zip", vn)
+    # The hover policy's training is part of the widened one's: its commands, steps and time carry over.
+    hover = artifacts.read_record(model_path.parent / "training.json") \
+        if (model_path.parent / "training.json").is_file() else {}
+    command = f"python -m quadcone_gym.training.widen {model_path} {out_dir} --env-id {env_id}"
+    artifacts.atomic_write_json(out_dir / "training.json", {
+        "status": "widened", "env_id": env_id, "env_kwargs": observation, "widened_from": str(model_path),
+        "shared_columns": columns, "segments": [], "command": command,
+        "commands": [*hover.get("commands", [hover["command"]] if "command" in hover else []), command],
+        "total_timesteps": int(hover.get("total_timesteps", hover.get("timesteps", 0))),
+        "total_wall_time_s": float(hover.get("total_wall_time_s", hover.get("wall_time_s", 0.0)))})
+    return path
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("model", type=Path, help="a policy trained on a hover env (its training.json beside it)")
+    p.add_argument("out", type=Path, help="folder for model.zip, vecnormalize.pkl and training.json")
+    p.add_argument("--env-id", required=True, choices=[e for e in ENV_PRESETS if ENV_PRESETS[e].get("task")],
+                   help="the task past hover")
+    args = p.parse_args(argv)
+    if not args.model.is_file():
+        file_error(p, f"model: no such policy file {args.model}")
+    path = widen(args.model, args.out, args.env_id)
+    print(f"wrote {path} for {args.env_id}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

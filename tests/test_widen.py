@@ -1,0 +1,60 @@
+"""`quadcone_gym.training.widen`: the hover policy carried over to the tracking task's wider observation
+flies it as the hover policy does on the shared columns (the new entries' weights are zero), and train.py
+trains on from it with --init-model."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from quadcone_gym.evaluation.policies import ColumnsPolicy, PPOPolicy
+from quadcone_gym.evaluation.runner import evaluate_batched
+from quadcone_gym.evaluation.suite import SUITE_MODELS, shared_columns
+from quadcone_gym.training.widen import widen
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def widened(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return widen(ROOT / SUITE_MODELS["robust"], tmp_path_factory.mktemp("widened"), "QuadConeTrack-v1")
+
+
+def test_the_widened_policy_acts_as_the_hover_policy_on_the_shared_columns(widened: Path) -> None:
+    kwargs = {"preset": "v1", "task": "track", "action_history": 4}
+    wide = PPOPolicy(widened, env_kwargs=kwargs)
+    hover = ColumnsPolicy(PPOPolicy(ROOT / SUITE_MODELS["robust"], env_kwargs={"preset": "v1", "action_history": 4}),
+                          shared_columns(kwargs, {"preset": "v1", "action_history": 4}))
+    episodes = {}
+    for name, policy in (("wide", wide), ("hover", hover)):
+        episodes[name], _ = evaluate_batched(None, policy, [20000, 20001, 20002], env_id="QuadConeTrack-v1",
+                                             env_kwargs={"action_history": 4})
+    obs = np.random.default_rng(0).normal(size=(64, 79)).astype(np.float32)
+    np.testing.assert_allclose(wide.batch(obs, None), hover.batch(obs, None), atol=1e-5)
+    for w, h in zip(episodes["wide"], episodes["hover"], strict=True):
+        assert w.success == h.success and w.steps == h.steps
+        assert w.pos_rms == pytest.approx(h.pos_rms, rel=1e-3)
+    record = json.loads((widened.parent / "training.json").read_text())
+    assert record["commands"][-1].startswith("python -m quadcone_gym.training.widen")
+    assert record["total_wall_time_s"] > 0  # the hover policy's training counts
+
+
+@pytest.mark.slow
+def test_train_py_trains_on_from_the_widened_policy(widened: Path, tmp_path: Path) -> None:
+    hp = tmp_path / "track.yml"
+    text = (ROOT / "train" / "hyperparams" / "track_scratch.yml").read_text()
+    hp.write_text(text.replace("n_envs: 32", "n_envs: 4").replace("n_timesteps: 3000000", "n_timesteps: 4096"))
+    r = subprocess.run([sys.executable, "train/train.py", "--hyperparams", str(hp), "--full-budget", "--seed", "0",
+                        "--init-model", str(widened), "--out", str(tmp_path / "run"),
+                        "--run-dir", str(tmp_path / "logs"), "--eval-freq", "0", "--tensorboard-log", "",
+                        "--no-progress-bar"],
+                       cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-3000:]
+    record = json.loads((tmp_path / "run" / "training.json").read_text())
+    assert record["commands"][-2].startswith("python -m quadcone_gym.training.widen")
+    assert (tmp_path / "run" / "model.zip").is_file()
