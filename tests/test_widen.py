@@ -12,9 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from quadcone_gym.envs import shared_columns
 from quadcone_gym.evaluation.policies import ColumnsPolicy, PPOPolicy
 from quadcone_gym.evaluation.runner import evaluate_batched
-from quadcone_gym.evaluation.suite import SUITE_MODELS, shared_columns
+from quadcone_gym.evaluation.suite import SUITE_MODELS
 from quadcone_gym.training.widen import widen
 
 ROOT = Path(__file__).resolve().parents[1]

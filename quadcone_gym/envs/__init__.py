@@ -1,9 +1,10 @@
 """Gymnasium environments of the quad-cone-rotor."""
 
-from .quadcone import MODES, QuadConeEnv, observation_index
+from .quadcone import MODES, OBSERVATION_KEYWORDS, QuadConeEnv, observation_index, shared_columns
 from .vector import QuadConeVectorEnv
 
-__all__ = ["ENV_IDS", "ENV_PRESETS", "MODES", "QuadConeEnv", "QuadConeVectorEnv", "observation_index"]
+__all__ = ["ENV_IDS", "ENV_PRESETS", "MODES", "OBSERVATION_KEYWORDS", "QuadConeEnv", "QuadConeVectorEnv",
+           "observation_index", "shared_columns"]
 
 #: The registered env ids and the keyword arguments each is registered with: QuadCone-v0, the paper's ideal
 #: vehicle (frozen); QuadCone-v1, the same task with the scenario model on (frozen too); QuadConeTrack-v1,

@@ -14,7 +14,8 @@ from numpy.typing import NDArray
 from .. import _core
 from .._validate import as_action, as_real_array, check_choice, check_seed, check_size
 
-__all__ = ["MODES", "QuadConeEnv", "make_core", "observation_index", "RESET_OPTIONS", "concurrent_use"]
+__all__ = ["MODES", "OBSERVATION_KEYWORDS", "QuadConeEnv", "make_core", "observation_index", "RESET_OPTIONS",
+           "concurrent_use", "shared_columns"]
 
 MODES = tuple(_core.MODES)
 RESET_OPTIONS = ("perturb",)
@@ -28,6 +29,25 @@ def observation_index(name: str, preset: str = "v0") -> int:
         if block == name:
             return int(start)
     raise KeyError(f"no observation block {name!r} in the {preset} layout")
+
+
+#: The keywords that shape the observation: a trained policy flies with its training's values of these (e.g.
+#: the robust policy's ``action_history``), since its network reads that observation.
+OBSERVATION_KEYWORDS = ("observation", "action_history", "reference_preview")
+
+
+def shared_columns(task_kwargs: dict[str, Any], own_kwargs: dict[str, Any]) -> list[int]:
+    """The columns of the observation of an env made with ``task_kwargs`` that make up, block by block, the
+    observation of one made with ``own_kwargs``."""
+    task = {name: (start, n) for name, start, n, *_ in _core.EnvCoreHandle(1, 1, 0, **task_kwargs).observation_layout()}
+    columns: list[int] = []
+    for name, _, n, *_ in _core.EnvCoreHandle(1, 1, 0, **own_kwargs).observation_layout():
+        start, width = task.get(name, (0, -1))
+        if width != n:
+            raise ValueError(f"the observation of {task_kwargs} has no block {name!r} of {n} entries, which the "
+                             f"observation of {own_kwargs} has")
+        columns += range(start, start + n)
+    return columns
 
 
 def make_core(num_envs: int, num_threads: int, max_steps: int, **kwargs: Any) -> Any:

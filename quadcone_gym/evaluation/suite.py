@@ -19,9 +19,9 @@ from typing import Any
 
 import numpy as np
 
-from quadcone_gym import _core, artifacts, scenarios
+from quadcone_gym import artifacts, scenarios
 from quadcone_gym._cli import file_error
-from quadcone_gym.envs import ENV_PRESETS
+from quadcone_gym.envs import ENV_PRESETS, OBSERVATION_KEYWORDS, shared_columns
 
 from ..protocol import FIRST_SEED, N_EPISODES, SUCCESS_DISTANCE, overlaps_protocol, seed_span
 from .policies import ColumnsPolicy, Policy, PPOPolicy, open_loop_policy
@@ -41,9 +41,6 @@ SUITE_MODELS = {"robust": Path("models/robust/model.zip"), "v0_rotor_loss": Path
 CONTROLLER_ENV = {"robust": SUITE_ENV_ID, "v0_rotor_loss": SUITE_ENV_ID, "track": "QuadConeTrack-v1"}
 #: Keyword arguments a controller needs beside the row's: the v0 policy reads v0's observation layout.
 CONTROLLER_KWARGS: dict[str, dict[str, Any]] = {"v0_rotor_loss": {"observation": "v0"}}
-#: The keywords that shape the observation: a trained controller's rows take its training's values of these
-#: (e.g. the robust policy's ``action_history``), since its network reads that observation.
-OBSERVATION_KEYWORDS = ("observation", "action_history", "reference_preview")
 
 
 def controller_kwargs(controller: str, models: dict[str, Path]) -> dict[str, Any]:
@@ -103,20 +100,6 @@ def suite_policy(controller: str, models: dict[str, Path], normalization: bool =
     # A hover policy on a task past hover: the entries of the task's observation that the hover observation has.
     task_kwargs = {**ENV_PRESETS[env_id], **controller_kwargs(controller, models)}
     return ColumnsPolicy(policy, shared_columns(task_kwargs, kwargs))
-
-
-def shared_columns(task_kwargs: dict[str, Any], own_kwargs: dict[str, Any]) -> list[int]:
-    """The columns of the observation of an env made with ``task_kwargs`` that make up, block by block, the
-    observation of one made with ``own_kwargs``."""
-    task = {name: (start, n) for name, start, n, *_ in _core.EnvCoreHandle(1, 1, 0, **task_kwargs).observation_layout()}
-    columns: list[int] = []
-    for name, _, n, *_ in _core.EnvCoreHandle(1, 1, 0, **own_kwargs).observation_layout():
-        start, width = task.get(name, (0, -1))
-        if width != n:
-            raise ValueError(f"the observation of {task_kwargs} has no block {name!r} of {n} entries, which the "
-                             f"observation of {own_kwargs} has")
-        columns += range(start, start + n)
-    return columns
 
 
 def suite_command(controller: str, models: dict[str, Path], episodes: int, *, pattern: str | None = None,

@@ -21,8 +21,7 @@ import numpy as np
 
 from quadcone_gym import artifacts
 from quadcone_gym._cli import file_error
-from quadcone_gym.envs import ENV_PRESETS
-from quadcone_gym.evaluation.suite import OBSERVATION_KEYWORDS, shared_columns
+from quadcone_gym.envs import ENV_PRESETS, OBSERVATION_KEYWORDS, shared_columns
 
 __all__ = ["widen"]
 
