@@ -68,8 +68,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sweeps", nargs="+", default=list(SWEEP_VALUES),
                    help="--suite: parts swept to find where each controller breaks ('none': no sweeps)")
     p.add_argument("--readme", action="store_true",
-                   help="--suite: refill the blocks of README.md and docs/robust_policy.md quoting <out>/summary.md "
-                        "and <out>/targets.md")
+                   help="--suite: refill the blocks of README.md and the env's report (docs/robust_policy.md, "
+                        "docs/tracking.md) quoting <out>/summary.md (and, for hover, <out>/targets.md)")
     p.add_argument("--first-seed", type=int, default=FIRST_SEED,
                    help=f"--suite: first reset seed; the protocol's is {FIRST_SEED}, any other is for "
                         "development (choosing a training configuration), never reported")

@@ -37,6 +37,8 @@ SUITE_TASKS: dict[str, tuple[str, ...]] = {
 SUITE_CONTROLLERS = tuple(dict.fromkeys(c for cs in SUITE_TASKS.values() for c in cs))
 SUITE_MODELS = {"robust": Path("models/robust/model.zip"), "v0_rotor_loss": Path("models/rotor_loss/model.zip"),
                 "track": Path("models/track/model.zip")}
+#: The report of each env's own policy, whose block (and the README's) ``--readme`` refills.
+SUITE_REPORTS = {SUITE_ENV_ID: Path("docs/robust_policy.md"), "QuadConeTrack-v1": Path("docs/tracking.md")}
 #: The env each trained controller flies as trained: its policy reads that env's observation.
 CONTROLLER_ENV = {"robust": SUITE_ENV_ID, "v0_rotor_loss": SUITE_ENV_ID, "track": "QuadConeTrack-v1"}
 #: Keyword arguments a controller needs beside the row's: the v0 policy reads v0's observation layout.
@@ -142,8 +144,6 @@ def run_suite(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     if controllers != list(args.controllers):
         parser.error(f"--suite: --controllers on {env_id} must be among {', '.join(allowed_controllers)}, got "
                      f"{' '.join(args.controllers)}")
-    if args.readme and env_id != SUITE_ENV_ID:
-        parser.error(f"--readme refills the robust policy's report, of {SUITE_ENV_ID}; not with --env-id {env_id}")
     conditions = [] if args.conditions == ["none"] else list(args.conditions)
     patterns = list(args.patterns) if conditions else []
     for what, given, allowed in (("--patterns", patterns, scenarios.PATTERNS),
@@ -223,23 +223,31 @@ def run_suite(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     if sweep_rows:
         plot_sweeps(sweep_rows, args.out / "sweeps.png")
     if args.readme:
-        for doc in (Path("README.md"), Path("docs/robust_policy.md")):
+        report = SUITE_REPORTS[env_id]
+        for doc in (Path("README.md"), report):
             refill(doc, display_path(args.out / "summary.md"), summary)
-        refill(Path("docs/robust_policy.md"), display_path(args.out / "targets.md"), targets)
+        if env_id == SUITE_ENV_ID:
+            refill(report, display_path(args.out / "targets.md"), targets)
     print()
     print(text)
     return 0
 
 
+def own_controller(result: dict[str, Any]) -> str:
+    """The policy of the suite's env (the first of its controllers): ``robust`` on hover, ``track`` on tracking."""
+    return SUITE_TASKS.get(result["env_id"], ("robust",))[0]
+
+
 def suite_summary(result: dict[str, Any], out_dir: Path) -> str:
-    """The README's block: the robust policy's success matrix, every controller's success over all
+    """The README's block: the env's own policy's success matrix, every controller's success over all
     patterns per condition, and where each breaks."""
     rows, sweeps = result["rows"], result["sweeps"]
+    own = own_controller(result)
     lines = [f"`{result['command']}`: {result['env_id']}, reset seeds {result['seeds'][0]}-{result['seeds'][1]} per "
              f"row; full report with every row's command: `{display_path(out_dir / 'results.md')}`.\n"]
-    if any(r["controller"] == "robust" for r in rows):
-        lines.append("\nSuccess [%] of the robust policy (`" + result["models"].get("robust", "?") + "`); bold: below "
-                     "target; †: beyond the training ranges.\n\n" + suite_matrix(rows, "robust"))
+    if any(r["controller"] == own for r in rows):
+        lines.append(f"\nSuccess [%] of the {own} policy (`" + result["models"].get(own, "?") + "`); bold: below "
+                     "target; †: beyond the training ranges.\n\n" + suite_matrix(rows, own))
     controllers = list(dict.fromkeys(r["controller"] for r in rows))
     conditions = list(dict.fromkeys(r["condition"] for r in rows))
     if len(controllers) > 1:
@@ -273,9 +281,10 @@ def suite_summary(result: dict[str, Any], out_dir: Path) -> str:
 
 
 def suite_targets(result: dict[str, Any]) -> str:
-    """The robust policy's rows against the targets: per group of rows its worst row and whether every
-    row of the group meets its target (targets hold on the full protocol only)."""
-    rows = [r for r in result["rows"] if r["controller"] == "robust"]
+    """The env's own policy's rows (the robust policy's, on hover) against the targets: per group of rows its
+    worst row and whether every row of the group meets its target (targets hold on the full protocol only)."""
+    own = own_controller(result)
+    rows = [r for r in result["rows"] if r["controller"] == own]
     # (group, target, condition, whether the no-fault row belongs to it)
     groups: list[tuple[str, str, str, bool | None]] = [
         ("v1 defaults, no fault", "≥ 99 %", "defaults", True),
@@ -286,7 +295,7 @@ def suite_targets(result: dict[str, Any]) -> str:
         ("everything together at the bounds", "≥ 90 % each", "all", None),
         *((f"{c} †", "≥ 80 % each", c, None) for c in scenarios.CONDITIONS if scenarios.beyond_training(c)),
     ]
-    lines = ["| rows (robust policy) | target | worst row | rows below target | met |", "|---|---|---|---|---|"]
+    lines = [f"| rows ({own} policy) | target | worst row | rows below target | met |", "|---|---|---|---|---|"]
     for name, target, cond, no_fault in groups:
         mine = [r for r in rows
                 if r["condition"] == cond and (no_fault is None or (r["pattern"] == "none") == no_fault)]
