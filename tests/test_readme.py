@@ -55,6 +55,8 @@ def test_readme_quotes_the_time_to_a_policy() -> None:
     ("docs/robust_policy.md", "docs/robust_policy/summary.md", "train/evaluate.py --suite --readme"),
     ("docs/robust_policy.md", "docs/robust_policy/targets.md", "train/evaluate.py --suite --readme"),
     ("docs/robust_policy.md", "docs/robust_policy/seeds.md", "train/seeds.py --doc docs/robust_policy.md"),
+    ("README.md", "docs/tracking/summary.md", "train/evaluate.py --suite --env-id QuadConeTrack-v1 --readme"),
+    ("docs/tracking.md", "docs/tracking/summary.md", "train/evaluate.py --suite --env-id QuadConeTrack-v1 --readme"),
 ])
 def test_docs_quote_the_robustness_report(doc: str, source: str, script: str) -> None:
     assert_quotes(doc, source, f"rerun python {script}")

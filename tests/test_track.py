@@ -234,3 +234,33 @@ def test_the_suite_runs_the_tracking_task_with_its_own_controllers(tmp_path: Any
     (row,) = result["rows"]
     assert "--env-id QuadConeTrack-v1" in row["command"] and "track_tilt_mean" in row
     assert "track_tilt [deg]" in (tmp_path / "results.md").read_text()
+
+
+@pytest.mark.parametrize("condition", ["defaults", "latency_drawn"])
+@pytest.mark.slow
+def test_the_tracking_policy_flies_its_reported_success(condition: str) -> None:
+    """models/track against its report (docs/tracking/results.json): 8 protocol seeds per fault pattern, at
+    v1's defaults and with the loop latency drawn in its training ranges; the success is at least 80 % of the
+    row's reported figure, and the tracking error is below the hover policy's reported one on the same row."""
+    import json
+    from pathlib import Path
+
+    from quadcone_gym import scenarios
+    from quadcone_gym.evaluation import suite
+    from quadcone_gym.evaluation.runner import evaluate_batched
+
+    root = Path(__file__).resolve().parents[1]
+    models = {"track": root / "models" / "track" / "model.zip", "robust": root / "models" / "robust" / "model.zip"}
+    report = json.loads((root / "docs" / "tracking" / "results.json").read_text())
+    assert report["env_id"] == "QuadConeTrack-v1"
+    policy = suite.suite_policy("track", models, env_id="QuadConeTrack-v1")
+    rows = {(r["controller"], r["pattern"], r["condition"]): r for r in report["rows"]}
+    for pattern in scenarios.PATTERNS:
+        row = rows["track", pattern, condition]
+        assert row["env_kwargs"] == {**scenarios.pattern(pattern), **scenarios.condition(condition),
+                                     **suite.controller_kwargs("track", models)}
+        episodes, _ = evaluate_batched(None, policy, list(range(1000, 1008)), env_id="QuadConeTrack-v1",
+                                       env_kwargs=row["env_kwargs"])
+        success = np.mean([e.success for e in episodes])
+        assert success >= 0.8 * row["success_rate"], (pattern, success, row["success_rate"])
+        assert np.mean([e.pos_rms for e in episodes]) < rows["robust", pattern, condition]["pos_rms_mean"]
