@@ -1,7 +1,8 @@
 """quadcone-gym: the quad-cone-rotor (Shen, Ma, Tsuchiya) as a Gymnasium environment.
 
 Importing the package registers ``QuadCone-v0`` (the paper's ideal vehicle, frozen), ``QuadCone-v1`` (the
-realistic scenario preset, frozen) and ``QuadConeTrack-v1`` (v1 following a moving reference)::
+realistic scenario preset, frozen), ``QuadConeTrack-v1`` (v1 following a moving reference) and ``QuadConeLand-v1``
+(v1 coming down on a pad)::
 
     import gymnasium as gym
     import quadcone_gym

@@ -29,6 +29,8 @@ __all__ = [
     "EPISODE_STEPS",
     "HOVER_CONE_ANGLES",
     "REWARD_TERMS",
+    "TOUCHDOWN_FIGURES",
+    "OUTCOMES",
     "PARAMETER_NAMES",
     "KEYWORDS",
     "STATE_FIELDS",
@@ -103,7 +105,7 @@ class _EnvKeywords(_PhysicsKeywords, total=False):
     substeps: int | None
     observation: Literal["v0", "v1"] | None
     action_history: int | None
-    task: Literal["hover", "track"] | None
+    task: Literal["hover", "track", "land"] | None
     reference: Literal["mixed", "figure_eight", "smooth", "constant"] | None
     reference_speed_max: float | None
     reference_accel_max: float | None
@@ -111,6 +113,9 @@ class _EnvKeywords(_PhysicsKeywords, total=False):
     reference_period: Sequence[float] | None
     reference_extent: float | None
     reference_preview: Sequence[float] | None
+    start_height: Sequence[float] | None
+    landing_gear: float | None
+    descent_speed: Sequence[float] | None
     reward_position: float | None
     reward_velocity: float | None
     reward_body_rate: float | None
@@ -121,6 +126,8 @@ STATE_LEN: int
 OBS_LEN: int
 ACT_LEN: int
 REWARD_TERMS: list[str]
+TOUCHDOWN_FIGURES: list[str]
+OUTCOMES: list[str]
 PARAMETER_NAMES: list[str]
 MODES: list[str]
 EPISODE_STEPS: int

@@ -22,7 +22,7 @@ from .envs.quadcone import (
     observation_space,
     open_loop_actions,
 )
-from .envs.vector import MAX_ENVS
+from .envs.vector import MAX_ENVS, landing_entries
 from .protocol import curriculum_seed
 
 __all__ = ["ActionRatePenalty", "Curriculum", "QuadConeSB3VecEnv"]
@@ -168,6 +168,12 @@ class QuadConeSB3VecEnv(CoreOwner, VecEnv):
         if "reference" in d:  # the tracking task's r(t), an ended episode's own last one
             for info, r in zip(infos, np.where(done[:, None], d["final_reference"], d["reference"]), strict=True):
                 info["reference"] = r
+        if "final_outcome" in d:  # the landing task: an ended episode's touchdown and outcome
+            touchdown, touched, landing, _ = landing_entries(d, "final_")
+            for i in map(int, np.flatnonzero(done)):
+                if touched[i]:
+                    infos[i]["touchdown"] = {k: v[i].item() for k, v in touchdown.items()}
+                infos[i]["landing"] = landing[i]
         return obs, reward.astype(np.float32), done, infos
 
     def open_loop_actions(self) -> np.ndarray:

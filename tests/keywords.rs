@@ -528,9 +528,10 @@ fn others(v: &Value) -> Vec<Value> {
 
 #[test]
 fn every_declared_keyword_sets_the_field_that_get_reads_back() {
-    // The presets, and v1 with the tracking task (whose keywords the hover task refuses).
+    // The presets, and v1 with the tracking and the landing task (whose keywords the hover task refuses).
     let track = [("task", Value::text("track"))];
-    let bases: [(&str, &[(&str, Value)]); 3] = [("v0", &[]), ("v1", &[]), ("v1", &track)];
+    let land = [("task", Value::text("land"))];
+    let bases: [(&str, &[(&str, Value)]); 4] = [("v0", &[]), ("v1", &[]), ("v1", &track), ("v1", &land)];
     let presets = bases.map(|(name, extra)| {
         let mut items = vec![("preset", Value::text(name))];
         items.extend(extra.iter().cloned());

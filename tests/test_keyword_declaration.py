@@ -58,16 +58,17 @@ def candidates(v: Any, other: Any) -> list[Any]:
         elif isinstance(v, tuple):
             out.append(tuple(x * s if isinstance(x, float) else x for x in v))
     # The choices of the text keywords that neither preset sets.
-    return out + [(1,), (0.0, 0.01), "track", "figure_eight", "smooth"]
+    return out + [(1,), (0.0, 0.01), "track", "land", "figure_eight", "smooth"]
 
 
 @pytest.mark.parametrize("name", [n for n in NAMES if n != "preset"])
 def test_every_declared_keyword_round_trips_through_the_config(name: str) -> None:
     """Set through the core's keyword arguments, read back through its config: a value other than the
-    preset's, on the first preset that takes one (or v1 with the tracking task, whose keywords the hover task
-    refuses)."""
+    preset's, on the first preset that takes one (or v1 with the tracking or the landing task, whose keywords
+    the hover task refuses)."""
     k = next(k for k in _core.KEYWORDS if k["name"] == name)
-    for preset, other, extra in (("v0", "v1", {}), ("v1", "v0", {}), ("v1", "v0", {"task": "track"})):
+    for preset, other, extra in (("v0", "v1", {}), ("v1", "v0", {}), ("v1", "v0", {"task": "track"}),
+                                 ("v1", "v0", {"task": "land"})):
         base = _core.EnvCoreHandle(1, 1, 0, preset=preset, **extra).config()[name]
         for value in candidates(base, k[other]):
             if value == base or name in extra:

@@ -201,7 +201,8 @@ def open_loop_actions(core: Any) -> NDArray[np.float32]:
 class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     r"""Hover the quad-cone-rotor at a target with healthy rotors, after losing rotor motors, or through
     that loss mid-flight; in `QuadCone-v1`, under the faults, lags, sensor errors, model errors and gusts
-    of a real vehicle; in `QuadConeTrack-v1` (`task="track"`), follow a moving reference instead.
+    of a real vehicle; in `QuadConeTrack-v1` (`task="track"`), follow a moving reference instead; in
+    `QuadConeLand-v1` (`task="land"`), come down and touch down on a pad.
 
     ## Description
     The quad-cone-rotor (Shen, Ma, Tsuchiya) is a tilt quadrotor: each of its four propellers sits on a
@@ -267,12 +268,25 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     entries) and `reference_preview`, r(t + τ) − r(t) for each τ of the keyword `reference_preview` (3
     entries each), before the action history. `info["reference"]` is r(t) (docs/tracking.md).
 
+    With `task="land"` (`QuadConeLand-v1`) the ground is the plane z = 0 with a pad under `target`; the
+    start is drawn about a height in `start_height` (1.5-3 m) over the pad instead of the target's. The
+    position error is measured to a descent reference straight down over the pad (at `descent_speed`'s
+    approach speed, 0.5 m/s, then its touchdown speed, 0.25 m/s, from 0.5 m above the contact height on;
+    it goes on 0.1 m below the ground). The sensed part is followed by `reference_velocity` (the descent
+    reference's, 3 entries) and `pad_offset` (measured x and y from the pad, and the measured height of the
+    lowest point above the ground). The feet are `landing_gear` (0.05 m) below the thrust points; the
+    lowest of the feet and the hub touches down (docs/landing.md).
+
     ## Rewards
     Per step: `r = 1 − ‖p − p_target‖ − 0.1‖v‖ − 0.02‖ω_B‖ − 0.5(1 − cos tilt)`, tilt being the angle
     between body Z and world Z; with the tracking task `r = 1 − w_p‖p − r(t)‖ − w_v‖v − ṙ(t)‖ − ...`. The
     weights are the keywords `reward_position`, `reward_velocity`, `reward_body_rate`, `reward_tilt`.
     `info["reward_terms"]` gives the five terms (`alive`, `position`, `velocity`, `body_rate`, `tilt`);
-    their sum is the reward. A diverged step gets reward 0.
+    their sum is the reward. A diverged step gets reward 0. With the landing task the goal is the descent
+    reference, and the touchdown's step adds to `alive` the alive bonus of the steps left to the time limit,
+    scaled by the touchdown's quality q = max(0, 1 − ½·e²), e the largest of the touchdown's vertical speed,
+    horizontal speed, tilt and distance to the pad each over its landed limit (q ≥ ½ when landed): a good
+    landing is worth hovering to the end, and nothing pays for staying up.
 
     ## Starting State
     Drawn from the seed of `reset(seed=...)` by a per-environment Rust generator: position target ±0.1 m
@@ -292,6 +306,15 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     masks.
 
     ## Episode End
+    Landing task: the episode terminates at the touchdown, the physics step at whose end the vehicle's
+    lowest point reaches the ground. `info["touchdown"]` then holds `time` and `physics_step` (of the
+    contact, interpolated inside the step), `vertical_speed`, `horizontal_speed` (m/s), `tilt` (deg),
+    `body_rate` (rad/s) and `distance` (horizontal, to the pad's centre, m) at contact. `info["landing"]`
+    says how the episode ended: `"landed"` (vertical speed ≤ 0.5 m/s, horizontal speed ≤ 0.3 m/s, tilt
+    ≤ 15°, distance ≤ 0.3 m), `"hard"`, `"sliding"`, `"tilted"`, `"off_pad"` (the first limit broken),
+    `"left_volume"` (farther than `terminate_distance` from the pad horizontally, or 1 m above the highest
+    start; terminates), `"airborne"` (the time limit) or `"diverged"`.
+
     Termination: the distance to the target (to r(t) when tracking) exceeds `terminate_distance` (2 m), or the state
     diverges (non-finite, or beyond 1e6 in any entry): then `info["diverged"]` is True, the state and
     observation stay at the last finite step, and the reward is 0. Truncation: the time limit only,
@@ -300,7 +323,7 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ## Arguments
     ```python
     import gymnasium as gym
-    import quadcone_gym  # registers QuadCone-v0, QuadCone-v1 and QuadConeTrack-v1
+    import quadcone_gym  # registers QuadCone-v0, QuadCone-v1, QuadConeTrack-v1 and QuadConeLand-v1
     env = gym.make("QuadCone-v0", mode="rotor_loss", render_mode="rgb_array")
     env = gym.make("QuadCone-v1")                      # the realistic preset
     env = gym.make("QuadCone-v1", gust_max=0.0)        # ... without gusts
@@ -325,6 +348,8 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
       v0 and v1, which stay bitwise as released): the loop latency, fixed or drawn per episode.
     - `QuadConeTrack-v1`: v1 with `task="track"`; the keywords `task`, `reference*` and `reward_*` (v0 and v1
       keep their defaults and stay bitwise as released).
+    - `QuadConeLand-v1`: v1 with `task="land"`; the keywords `start_height`, `landing_gear` and
+      `descent_speed`, the infos `touchdown` and `landing`.
     - v0: initial release; frozen: its spaces, defaults and trajectories stay bitwise as released.
     """
 

@@ -59,9 +59,40 @@ def _step_entries(d: dict[str, Any], prefix: str, control_dt: float) -> dict[str
     entries = {"applied_rates": d[prefix + "applied_rates"], "rotor_failed": rotor_failed, "failed_mask": failed,
                "fault_time": d[prefix + "fault_time"], "diverged": d[prefix + "diverged"],
                "distance": d[prefix + "distance"], "time": d[prefix + "elapsed_steps"] * control_dt}
-    if prefix + "reference" in d:  # the tracking task's r(t)
+    if prefix + "reference" in d:  # the tracking task's r(t), the landing task's descent reference
         entries["reference"] = d[prefix + "reference"]
     return entries
+
+
+def landing_entries(d: dict[str, Any], prefix: str) -> tuple[dict[str, Any], NDArray[np.bool_],
+                                                              NDArray[np.object_], NDArray[np.bool_]]:
+    """The landing task's entries of the single env's info, one row per sub-env: ``touchdown`` (a dict of the
+    figures of ``TOUCHDOWN_FIGURES``) where ``touched`` and ``landing`` (the outcome's name; None elsewhere)
+    where ``ended``."""
+    figures = d[prefix + "touchdown"]
+    touchdown = {name: (figures[:, j].astype(np.int64) if name == "physics_step" else figures[:, j])
+                 for j, name in enumerate(_core.TOUCHDOWN_FIGURES)}
+    codes = d[prefix + "outcome"]
+    ended = codes != 0
+    landing = np.full(len(codes), None, dtype=object)
+    for i in np.flatnonzero(ended):
+        landing[i] = _core.OUTCOMES[codes[i]]
+    return touchdown, d[prefix + "touched_down"].copy(), landing, ended
+
+
+def _add_landing(infos: dict[str, Any], d: dict[str, Any], prefix: str, rows: NDArray[np.bool_]) -> None:
+    """Adds the landing task's entries of the sub-envs of ``rows`` to ``infos``, as SyncVectorEnv does."""
+    if prefix + "outcome" not in d:
+        return
+    touchdown, touched, landing, ended = landing_entries(d, prefix)
+    touched &= rows
+    ended &= rows
+    landing[~ended] = None
+    if touched.any():
+        infos.update(_masked({"touchdown": touchdown}, touched))
+    if ended.any():
+        infos["landing"] = landing  # None outside ``ended`` already
+        infos["_landing"] = ended
 
 
 def _terms(terms: NDArray[np.float64]) -> dict[str, Any]:
@@ -82,6 +113,7 @@ def vector_infos(d: dict[str, Any], control_dt: float, stepped: NDArray[np.bool_
     infos = _masked(_step_entries(d, "", control_dt), present)
     if stepped.any():
         infos.update(_masked({"reward_terms": _terms(d["reward_terms"])}, stepped))
+        _add_landing(infos, d, "", stepped)
     if started is not None and started.any():
         infos.update(_masked({"scenario": scenarios}, started, zeroed=True))  # core.scenarios zeroes the others
     if done is not None and done.any():
@@ -93,6 +125,7 @@ def vector_infos(d: dict[str, Any], control_dt: float, stepped: NDArray[np.bool_
             final_obs[i] = d["final_observation"][i]
         infos.update({"final_obs": final_obs, "_final_obs": done.copy()})
         infos.update(_masked({"final_info": final}, done))
+        _add_landing(infos["final_info"], d, "final_", done)
     return infos
 
 

@@ -233,6 +233,29 @@ pub const fn goal_entries(start: usize, preview: usize) -> [ObsEntry; 2] {
     ]
 }
 
+/// The landing task's blocks after a sensed part of `start` entries: the descent reference's velocity and
+/// the vehicle's offset from the pad (measured).
+pub const fn land_entries(start: usize) -> [ObsEntry; 2] {
+    let velocity = Block { start, len: 3 };
+    [
+        entry(
+            "reference_velocity",
+            velocity,
+            Some((-VEL_BOUND as f32, VEL_BOUND as f32)),
+            "m/s",
+            "the descent reference's velocity (world)",
+        ),
+        entry(
+            "pad_offset",
+            velocity.then(3),
+            None,
+            "m",
+            "measured x and y from the pad's centre, and the measured height of the lowest point above the \
+             ground (nominal geometry)",
+        ),
+    ]
+}
+
 /// The sensors' error vector (the episode's bias plus the step's noise, one entry per measured component),
 /// by group in the order of [`SENSOR_GROUPS`](super::sensors::SENSOR_GROUPS); the attitude's error is a small
 /// rotation about the body axes.

@@ -28,7 +28,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha12Rng;
 
 use crate::batch::Workers;
-use crate::model::{External, Inputs, Model, ROTOR_RATE};
+use crate::model::{External, Inputs, Model, State, ROTOR_RATE};
 use crate::params::Error;
 
 pub use action::{map_action, nominal_rates, ACT_LEN};
@@ -36,7 +36,9 @@ pub use config::{Autoreset, EnvConfig, Mode, Value, DIVERGENCE_BOUND};
 pub use layout::{ObservationLayout, OBS_LEN_V0, OBS_MAX, RATE_BOUND, VEL_BOUND};
 pub use observe::{distance, observe, reward_terms, N_TERMS, REWARD_TERMS};
 pub use slot::{FinalInfo, Slot, StepOut};
-pub use task::{Goal, Reference, Task};
+pub use task::{Goal, Outcome, Reference, Task, Touchdown};
+
+use task::land;
 
 use delay::{cuts, observation_tap};
 use observe::{diverged, observed_motor_rates, write_action_history};
@@ -226,7 +228,12 @@ fn integrate(cfg: &EnvConfig, nominal: &Model, slot: &mut Slot, command: &Inputs
     let observation_delay = slot.delays.observation;
     if d == 0 && observation_delay == 0 {
         let u = faults::apply(&cfg.faults, &slot.faults, command, cfg.allow_reverse_cone);
-        model.step_external(&mut slot.state, &u, s, &ext);
+        let at = Clock {
+            steps: slot.steps,
+            done: 0,
+            arm: slot.params.arm_length,
+        };
+        run(cfg, model, &mut slot.state, &mut slot.touchdown, at, &u, s, &ext);
         return u;
     }
     // The step is cut where the command changes and, with an observation delay, where it senses. Physics
@@ -241,9 +248,24 @@ fn integrate(cfg: &EnvConfig, nominal: &Model, slot: &mut Slot, command: &Inputs
     for &at in &cut[..n_cuts] {
         let age = if done < part { whole + 1 } else { whole };
         last = faults::apply(&cfg.faults, &slot.faults, slot.delay.back(age), cfg.allow_reverse_cone);
-        model.step_external(&mut slot.state, &last, at - done, &ext);
+        let clock = Clock {
+            steps: slot.steps,
+            done,
+            arm: slot.params.arm_length,
+        };
+        let touched = run(
+            cfg,
+            model,
+            &mut slot.state,
+            &mut slot.touchdown,
+            clock,
+            &last,
+            at - done,
+            &ext,
+        );
         done = at;
-        if observation_delay > 0 && at == sense_at {
+        // A touchdown ends the step at its physics step; a sensing still due senses the state there.
+        if observation_delay > 0 && (at == sense_at || (touched && done < sense_at)) {
             // A state that diverged inside the step is not sensed: the line repeats the last observation
             // (the end of the step terminates the episode).
             let obs = if diverged(&slot.state) {
@@ -261,8 +283,73 @@ fn integrate(cfg: &EnvConfig, nominal: &Model, slot: &mut Slot, command: &Inputs
             };
             slot.observations.push(obs);
         }
+        if touched {
+            break;
+        }
     }
     last
+}
+
+/// Where a run of physics steps starts: after `steps` control steps and `done` physics steps of this one, on
+/// a vehicle of arm length `arm`.
+#[derive(Clone, Copy)]
+struct Clock {
+    steps: u32,
+    done: usize,
+    arm: f64,
+}
+
+/// Runs `n` physics steps of `u`: in one call, or, with the landing task, one at a time until the vehicle's
+/// lowest point reaches the ground, where it records the touchdown and stops (returning true).
+#[allow(clippy::too_many_arguments)]
+fn run(
+    cfg: &EnvConfig,
+    model: &Model,
+    y: &mut State,
+    touchdown: &mut Option<Touchdown>,
+    at: Clock,
+    u: &Inputs,
+    n: usize,
+    ext: &External,
+) -> bool {
+    if cfg.task != Task::Land {
+        model.step_external(y, u, n, ext);
+        return false;
+    }
+    let points = land::contact_points(at.arm, cfg.land.landing_gear);
+    // No contact point is farther from the centre than `reach`: above it, no lowest point to look for.
+    let reach = at.arm.hypot(cfg.land.landing_gear);
+    let mut before = *y;
+    let mut contact = None;
+    let ran = model.step_watched(y, u, n, ext, |s| {
+        if s[crate::model::POS + 2] > reach {
+            before = *s;
+            return false;
+        }
+        let (height, point) = land::lowest(s, &points);
+        if height <= 0.0 && !diverged(s) {
+            contact = Some(point);
+            return true;
+        }
+        before = *s;
+        false
+    });
+    let Some(point) = contact else {
+        return false;
+    };
+    let dt = cfg.params.dt;
+    let step = at.steps as usize * cfg.substeps + at.done + ran - 1;
+    let fraction = land::contact_fraction(&before, y, &points[point], dt);
+    *touchdown = Some(Touchdown::between(
+        &before,
+        y,
+        fraction,
+        dt,
+        cfg.time_at(step),
+        step as u64 + 1,
+        [cfg.target[0], cfg.target[1]],
+    ));
+    true
 }
 
 fn step_slot(cfg: &EnvConfig, model: &Model, slot: &mut Slot, action: &[f32; ACT_LEN], autoreset: Autoreset) {
@@ -296,6 +383,10 @@ fn step_slot(cfg: &EnvConfig, model: &Model, slot: &mut Slot, action: &[f32; ACT
         out.truncated = false;
         out.reward = 0.0;
         out.terms = [0.0; N_TERMS];
+        if cfg.task == Task::Land {
+            slot.touchdown = None;
+            slot.outcome = Outcome::Diverged;
+        }
     } else {
         let t = cfg.time_at(slot.steps as usize * cfg.substeps);
         let goal = slot.reference.at(t);
@@ -316,9 +407,22 @@ fn step_slot(cfg: &EnvConfig, model: &Model, slot: &mut Slot, action: &[f32; ACT
         let out = &mut slot.out;
         out.diverged = false;
         out.terms = reward_terms(cfg, &slot.state, &goal);
+        if cfg.task == Task::Land {
+            out.terminated = land_ending(cfg, &slot.state, slot.touchdown, &mut slot.outcome);
+            if let Some(touchdown) = slot.touchdown {
+                // The touchdown bonus: the alive bonus of the steps left, scaled by the touchdown's quality
+                // (so that landing well is worth what hovering to the time limit is, and nothing pays for
+                // staying up).
+                out.terms[0] += cfg.max_steps.saturating_sub(slot.steps) as f64 * touchdown.quality();
+            }
+        } else {
+            out.terminated = distance(&goal, &slot.state) > cfg.terminate_distance;
+        }
         out.reward = out.terms.iter().sum();
-        out.terminated = distance(&goal, &slot.state) > cfg.terminate_distance;
         out.truncated = !out.terminated && cfg.max_steps > 0 && slot.steps >= cfg.max_steps;
+        if out.truncated && cfg.task == Task::Land {
+            slot.outcome = Outcome::Airborne;
+        }
         out.obs = obs;
         if cfg.action_history > 0 {
             write_action_history(cfg, &slot.actions, &mut out.obs);
@@ -340,6 +444,8 @@ fn step_slot(cfg: &EnvConfig, model: &Model, slot: &mut Slot, action: &[f32; ACT
             fault_step: slot.fault_step,
             state: slot.state,
             reference: goal.position,
+            touchdown: slot.touchdown,
+            outcome: slot.outcome,
         };
         reset_slot(cfg, model, slot, true);
         let out = &mut slot.out;
@@ -351,4 +457,20 @@ fn step_slot(cfg: &EnvConfig, model: &Model, slot: &mut Slot, action: &[f32; ACT
         out.truncated = kept.truncated;
         out.reset = true;
     }
+}
+
+/// The landing task's termination: a touchdown, or leaving the flight volume (a cylinder of radius
+/// `terminate_distance` about the pad, up to the ceiling); sets the episode's outcome when it ends.
+fn land_ending(cfg: &EnvConfig, y: &State, touchdown: Option<Touchdown>, outcome: &mut Outcome) -> bool {
+    use crate::model::POS;
+    if let Some(t) = touchdown {
+        *outcome = t.outcome();
+        return true;
+    }
+    let off = (y[POS] - cfg.target[0]).hypot(y[POS + 1] - cfg.target[1]);
+    if off > cfg.terminate_distance || y[POS + 2] > cfg.land.ceiling() {
+        *outcome = Outcome::LeftVolume;
+        return true;
+    }
+    false
 }

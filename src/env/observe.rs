@@ -8,11 +8,12 @@ use crate::model::{attitude, is_finite, Inputs, State, CONE_ANGLE, CONE_RATE, PO
 use super::config::{EnvConfig, DIVERGENCE_BOUND};
 use super::delay::DelayLine;
 use super::layout::{
-    action_history_entry, goal_entries, ObsEntry, ObservationLayout, OBS_BODY_RATES, OBS_CONE_RATES,
+    action_history_entry, goal_entries, land_entries, ObsEntry, ObservationLayout, OBS_BODY_RATES, OBS_CONE_RATES,
     OBS_COS_CONE_ANGLES, OBS_MAX, OBS_POSITION_ERROR, OBS_ROTATION, OBS_ROTOR_FAILED_V0, OBS_ROTOR_FAILED_V1,
     OBS_ROTOR_RATES, OBS_SIN_CONE_ANGLES, OBS_VELOCITY,
 };
 use super::sensors::Sensed;
+use super::task::land::contact_points;
 use super::task::{Goal, Reference, Task};
 
 /// Number of reward terms (see [`REWARD_TERMS`]).
@@ -48,6 +49,7 @@ impl EnvConfig {
         match self.task {
             Task::Hover => 0,
             Task::Track => 3 + 3 * self.track.n_preview,
+            Task::Land => 6,
         }
     }
 
@@ -62,6 +64,7 @@ impl EnvConfig {
         let goal = match self.task {
             Task::Hover => None,
             Task::Track => Some(goal_entries(self.observation.len(), self.track.n_preview)),
+            Task::Land => Some(land_entries(self.observation.len())),
         };
         let history =
             (self.action_history > 0).then(|| action_history_entry(self.history_start(), self.action_history));
@@ -142,12 +145,30 @@ pub fn observe(cfg: &EnvConfig, sensed: &Sensed, failed: [bool; 4], reference: &
             }
         }
     }
+    if cfg.task == Task::Land {
+        let start = cfg.observation.len();
+        o[start..start + 3].copy_from_slice(&goal.velocity);
+        let pad = cfg.target;
+        o[start + 3] = y[POS] - pad[0];
+        o[start + 4] = y[POS + 1] - pad[1];
+        o[start + 5] = lowest_measured(cfg, sensed);
+    }
     let (lo, hi) = cfg.observation_bounds();
     let mut out = [0f32; OBS_MAX];
     for k in 0..cfg.obs_len() {
         out[k] = (o[k] as f32).clamp(lo[k], hi[k]);
     }
     out
+}
+
+/// The measured height of the lowest point above the ground [m], from the measured position and attitude
+/// and the nominal geometry.
+fn lowest_measured(cfg: &EnvConfig, sensed: &Sensed) -> f64 {
+    let row = sensed.rotation.matrix().row(2).transpose();
+    contact_points(cfg.params.arm_length, cfg.land.landing_gear)
+        .iter()
+        .map(|b| sensed.state[POS + 2] + row.dot(b))
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// Distance from a state's position to the goal [m] (reward, termination and `info["distance"]`).

@@ -16,7 +16,7 @@ use super::delay::DelayLine;
 use super::faults::{self, ArmFaults};
 use super::observe::{observe, observed_motor_rates, N_TERMS};
 use super::slot::Slot;
-use super::task::{Reference, Task};
+use super::task::{Outcome, Reference, Task};
 
 /// Resets a slot: draws its start (or takes the nominal start when `perturb` is false) and the
 /// episode's scenario.
@@ -112,7 +112,15 @@ pub fn reset_slot(cfg: &EnvConfig, nominal: &Model, slot: &mut Slot, perturb: bo
     slot.reference = match cfg.task {
         Task::Hover => Reference::Fixed { centre: cfg.target },
         Task::Track => cfg.track.draw(cfg.target, &mut slot.rng),
+        Task::Land => {
+            // The start's height replaces the target's: the start is drawn about (x, y, h) over the pad.
+            let h = cfg.land.draw_height(perturb, &mut slot.rng);
+            y[POS + 2] += h - cfg.target[2];
+            Reference::Descent(cfg.land.descent([cfg.target[0], cfg.target[1]], h))
+        }
     };
+    slot.touchdown = None;
+    slot.outcome = Outcome::Flying;
     slot.delay = DelayLine::filled(rates);
 
     slot.state = y;

@@ -16,7 +16,7 @@ use super::faults::ArmFaults;
 use super::layout::OBS_MAX;
 use super::observe::{distance, N_TERMS};
 use super::sensors::N_SENSED;
-use super::task::{Goal, Reference};
+use super::task::{Goal, Outcome, Reference, Touchdown};
 
 /// Results of the last step (or reset) of one environment.
 #[derive(Debug, Clone, Copy)]
@@ -63,6 +63,11 @@ pub struct FinalInfo {
     /// The reference position r(t) at the episode's end (the target, for hover) [m], as bits.
     #[serde(default, with = "f64_array_bits")]
     pub reference: [f64; 3],
+    /// The landing task: the episode's touchdown, if it touched down, and how it ended.
+    #[serde(default)]
+    pub touchdown: Option<Touchdown>,
+    #[serde(default)]
+    pub outcome: Outcome,
 }
 
 /// Serde of an `f64` as its bits: exact, and any value (JSON has no NaN or infinity).
@@ -122,8 +127,11 @@ pub struct Slot {
     pub(super) observations: DelayLine<[f32; OBS_MAX]>,
     /// The last actions (clipped to [-1, 1]), for the observation's action history.
     pub(super) actions: DelayLine<[f32; 8]>,
-    /// This episode's reference r(t) (the target, for hover).
+    /// This episode's reference r(t) (the target, for hover; the descent reference, for landing).
     pub reference: Reference,
+    /// The landing task: the touchdown, once it happened, and how the episode ended (`Flying` until then).
+    pub touchdown: Option<Touchdown>,
+    pub outcome: Outcome,
 }
 
 impl Slot {
@@ -156,6 +164,8 @@ impl Slot {
             observations: DelayLine::filled([0.0; OBS_MAX]),
             actions: DelayLine::filled([0.0; 8]),
             reference: Reference::default(),
+            touchdown: None,
+            outcome: Outcome::Flying,
         }
     }
 
@@ -188,9 +198,10 @@ impl Slot {
 /// Snapshot format name and version: bump the version whenever [`SlotRecord`] changes. Version 1 (before
 /// the observation delay and the drawn delays) is still read: its slots get the configuration's fixed
 /// delays and an observation line filled with their last observation. Versions 1 and 2 (before the tasks)
-/// are read with the target as their reference and their shorter observations zero-padded.
+/// are read with the target as their reference and their shorter observations zero-padded. Versions 1 to 3
+/// (before the landing task) are read as not touched down.
 pub const SNAPSHOT_FORMAT: &str = "quadcone-gym env snapshot";
-pub const SNAPSHOT_VERSION: u32 = 3;
+pub const SNAPSHOT_VERSION: u32 = 4;
 pub const SNAPSHOT_VERSIONS_READ: std::ops::RangeInclusive<u32> = 1..=SNAPSHOT_VERSION;
 
 /// A whole batch's snapshot, as serialised (JSON; every float as its bit pattern, so it round-trips
@@ -243,6 +254,11 @@ pub struct SlotRecord {
     /// Since version 3: the episode's reference (`Reference::to_values`, as bits); empty: the target.
     #[serde(default)]
     reference: Vec<u64>,
+    /// Since version 4: the landing task's touchdown and outcome.
+    #[serde(default)]
+    touchdown: Option<Touchdown>,
+    #[serde(default)]
+    outcome: Outcome,
 }
 
 fn bits(v: &[f64]) -> Vec<u64> {
@@ -350,6 +366,8 @@ impl Slot {
             actions: actions.iter().flat_map(|a| bits32(a)).collect(),
             actions_head,
             reference: bits(&self.reference.to_values()),
+            touchdown: self.touchdown,
+            outcome: self.outcome,
         }
     }
 
@@ -439,6 +457,8 @@ impl Slot {
         };
         *self = Slot {
             reference,
+            touchdown: r.touchdown,
+            outcome: r.outcome,
             state,
             rng: r.rng.clone(),
             steps: r.steps,

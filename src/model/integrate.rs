@@ -134,6 +134,21 @@ impl Model {
     /// [`Model::step`] with an external force and moment acting, constant over the `n` steps.
     #[inline]
     pub fn step_external(&self, y: &mut State, u: &Inputs, n: usize, ext: &External) {
+        self.step_watched(y, u, n, ext, |_| false);
+    }
+
+    /// [`Model::step_external`], with `stop` called on the state after every physics step: the run ends
+    /// after the first step for which it returns true. Returns the number of steps run. The steps are those
+    /// of `step_external` (the same operations in the same order).
+    #[inline]
+    pub fn step_watched(
+        &self,
+        y: &mut State,
+        u: &Inputs,
+        n: usize,
+        ext: &External,
+        mut stop: impl FnMut(&State) -> bool,
+    ) -> usize {
         let u = self.apply_commands(y, u);
         if self.params.cone_motor_tau == 0.0 && self.params.rotor_motor_tau == 0.0 {
             let half = 0.5 * self.params.dt;
@@ -146,15 +161,22 @@ impl Model {
                 let mut axes = self.rotor_axes_trig(&trig);
                 for _ in 0..TRIG_RESYNC.min(n - done) {
                     axes = self.rk4_step_constant_cones(y, &u, &axes, &rates, &mut trig, ext);
+                    done += 1;
+                    if stop(y) {
+                        return done;
+                    }
                 }
-                done += TRIG_RESYNC.min(n - done);
             }
         } else {
             let mut axes = self.rotor_axes(y);
-            for _ in 0..n {
+            for done in 1..=n {
                 axes = self.rk4_step_from(y, &u, axes, ext);
+                if stop(y) {
+                    return done;
+                }
             }
         }
+        n
     }
 }
 

@@ -9,7 +9,8 @@ use pyo3::types::{PyBytes, PyDict, PyList, PyString};
 
 use super::convert::{check_finite, check_shape, checked_state, keyword_values, params_dict, rows, value_to_py};
 use crate::env::config::KEYWORDS;
-use crate::env::{self, Autoreset, EnvConfig, EnvCore, Slot, Task, ACT_LEN, N_TERMS, OBS_MAX};
+use crate::env::task::land::TOUCHDOWN_FIGURES;
+use crate::env::{self, Autoreset, EnvConfig, EnvCore, Outcome, Slot, Task, Touchdown, ACT_LEN, N_TERMS, OBS_MAX};
 use crate::model;
 use crate::model::STATE_LEN;
 use crate::params::Error;
@@ -290,9 +291,13 @@ impl EnvCoreHandle {
         let cfg = self.core.config();
         d.set_item("distance", PyArray1::from_iter(py, s.iter().map(|x| x.distance(cfg))))?;
         d.set_item("elapsed_steps", PyArray1::from_iter(py, s.iter().map(|x| x.steps)))?;
-        let tracks = cfg.task == Task::Track;
+        let tracks = cfg.task != Task::Hover;
         if tracks {
             d.set_item("reference", rows(py, s.iter().map(|x| x.goal(cfg).position), n))?;
+        }
+        let lands = cfg.task == Task::Land;
+        if lands {
+            landing_details(py, &d, "", s.iter().map(|x| (x.touchdown, x.outcome)), n)?;
         }
         d.set_item("reset", PyArray1::from_iter(py, s.iter().map(|x| x.out.reset)))?;
         d.set_item(
@@ -332,6 +337,10 @@ impl EnvCoreHandle {
                 "final_reference",
                 rows(py, s.iter().map(|x| x.out.final_info.reference), n),
             )?;
+        }
+        if lands {
+            let finals = s.iter().map(|x| (x.out.final_info.touchdown, x.out.final_info.outcome));
+            landing_details(py, &d, "final_", finals, n)?;
         }
         let failed: Vec<bool> = s.iter().flat_map(|x| x.out.final_info.failed).collect();
         d.set_item("final_failed_mask", PyArray1::from_vec(py, failed).reshape([n, 4])?)?;
@@ -643,11 +652,25 @@ impl EnvCoreHandle {
         d.set_item(intern!(py, "fault_time"), fault_time(slot, cfg.control_dt()))?;
         d.set_item(intern!(py, "diverged"), out.diverged)?;
         d.set_item(intern!(py, "distance"), distance)?;
-        if cfg.task == Task::Track {
+        if cfg.task != Task::Hover {
             d.set_item(
                 intern!(py, "reference"),
                 PyArray1::from_slice(py, &slot.goal(cfg).position),
             )?;
+        }
+        if let Some(td) = slot.touchdown {
+            let t = PyDict::new(py);
+            for (name, v) in TOUCHDOWN_FIGURES.iter().zip(td.figures()) {
+                if *name == "physics_step" {
+                    t.set_item(*name, td.physics_step)?;
+                } else {
+                    t.set_item(*name, v)?;
+                }
+            }
+            d.set_item(intern!(py, "touchdown"), t)?;
+        }
+        if slot.outcome != Outcome::Flying {
+            d.set_item(intern!(py, "landing"), slot.outcome.name())?;
         }
         d.set_item(intern!(py, "time"), slot.steps as f64 * cfg.control_dt())?;
         if with_terms {
@@ -659,4 +682,26 @@ impl EnvCoreHandle {
         }
         Ok(d)
     }
+}
+
+/// The landing task's details (`prefix` "" or "final_"): `touchdown` (the figures of
+/// `TOUCHDOWN_FIGURES`, zero where none), `touched_down` and `outcome` (the codes of `OUTCOMES`).
+fn landing_details<'py>(
+    py: Python<'py>,
+    d: &Bound<'py, PyDict>,
+    prefix: &str,
+    items: impl Iterator<Item = (Option<Touchdown>, Outcome)> + Clone,
+    n: usize,
+) -> PyResult<()> {
+    let figures = items.clone().map(|(t, _)| t.map_or([0.0; 7], |t| t.figures()));
+    d.set_item(format!("{prefix}touchdown"), rows(py, figures, n))?;
+    d.set_item(
+        format!("{prefix}touched_down"),
+        PyArray1::from_iter(py, items.clone().map(|(t, _)| t.is_some())),
+    )?;
+    d.set_item(
+        format!("{prefix}outcome"),
+        PyArray1::from_iter(py, items.map(|(_, o)| o.code())),
+    )?;
+    Ok(())
 }

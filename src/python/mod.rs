@@ -19,6 +19,7 @@ use crate::analysis::HOVER_CONE_ANGLES;
 use crate::env::config::{EnvConfig, EPISODE_STEPS, KEYWORDS};
 use crate::env::faults::PATTERN_NAMES;
 use crate::env::sensors::{SENSOR_GROUPS, SENSOR_UNITS};
+use crate::env::task::land::{OUTCOMES, TOUCHDOWN_FIGURES};
 use crate::env::{Mode, ACT_LEN, OBS_LEN_V0, REWARD_TERMS};
 use crate::model::{CONE_ANGLE, CONE_RATE, POS, QUAT, RATES, ROTOR_RATE, STATE_LEN, VEL};
 use crate::params::SCALAR_FIELDS;
@@ -45,6 +46,8 @@ pub fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("EPISODE_STEPS", EPISODE_STEPS)?;
     m.add("HOVER_CONE_ANGLES", HOVER_CONE_ANGLES.to_vec())?;
     m.add("REWARD_TERMS", REWARD_TERMS.to_vec())?;
+    m.add("TOUCHDOWN_FIGURES", TOUCHDOWN_FIGURES.to_vec())?;
+    m.add("OUTCOMES", OUTCOMES.iter().map(|o| o.name()).collect::<Vec<_>>())?;
     m.add("PARAMETER_NAMES", SCALAR_FIELDS.to_vec())?;
     m.add("KEYWORDS", keyword_table(m.py())?)?;
     m.add("STATE_FIELDS", state_fields(m.py())?)?;

@@ -222,8 +222,9 @@ pub static KEYWORDS: &[Keyword] = &[
         get: |c| Value::Int(c.action_history as i64)),
     // The task and its reference (checked by `Track::validate`; refused with the hover task by
     // `EnvConfig::from_keywords`), and the reward's weights.
-    keyword!("task", r#"Literal["hover", "track"]"#, "-",
-        "`\"hover\"` (hold `target`) or `\"track\"` (follow a reference r(t) drawn per episode)", physics: false,
+    keyword!("task", r#"Literal["hover", "track", "land"]"#, "-",
+        "`\"hover\"` (hold `target`), `\"track\"` (follow a reference r(t) drawn per episode) or `\"land\"` \
+        (touch down on the pad under `target`)", physics: false,
         set: |c, n, v| c.task = Task::parse(text(n, v)?)?, get: |c| Value::text(c.task.name())),
     keyword!("reference", r#"Literal["mixed", "figure_eight", "smooth", "constant"]"#, "-",
         "`track`: the reference family (`\"mixed\"`: a figure-eight or a smooth path, 1/2 each)", physics: false,
@@ -248,6 +249,16 @@ pub static KEYWORDS: &[Keyword] = &[
             c.track.preview = std::array::from_fn(|k| v.get(k).copied().unwrap_or(0.0));
         },
         get: |c| Value::reals(c.track.preview())),
+    keyword!("start_height", "Sequence[float]", "m", "`land`: (low, high) of the start's height above the pad",
+        physics: false,
+        set: |c, n, v| c.land.start_height = range(n, v)?,
+        get: |c| Value::reals(&[c.land.start_height.0, c.land.start_height.1])),
+    real!("landing_gear", "m", "`land`: height of the feet below the thrust points (the level body's contact height)",
+        land.landing_gear),
+    keyword!("descent_speed", "Sequence[float]", "m/s",
+        "`land`: (approach, touchdown) speeds of the descent reference the reward follows", physics: false,
+        set: |c, n, v| c.land.descent_speed = range(n, v)?,
+        get: |c| Value::reals(&[c.land.descent_speed.0, c.land.descent_speed.1])),
     real!("reward_position", "1/m", "reward weight of the distance to the goal ‖p − r(t)‖", reward.position),
     real!("reward_velocity", "s/m", "reward weight of the velocity error ‖v − ṙ(t)‖", reward.velocity),
     real!("reward_body_rate", "s/rad", "reward weight of the body rates ‖ω_B‖", reward.body_rate),

@@ -17,7 +17,7 @@ use super::faults::{FailedRotors, Faults};
 use super::layout::{ObservationLayout, MAX_ACTION_HISTORY};
 use super::randomize::Randomization;
 use super::sensors::Sensors;
-use super::task::{RewardWeights, Task, Track};
+use super::task::{Land, RewardWeights, Task, Track};
 
 pub use keywords::{keyword, physics_from_keywords, Keyword, KEYWORDS};
 pub use mode::{Autoreset, Mode};
@@ -91,6 +91,7 @@ pub struct EnvConfig {
     /// and the reward's weights (default: the hover reward's).
     pub task: Task,
     pub track: Track,
+    pub land: Land,
     pub reward: RewardWeights,
 }
 
@@ -113,6 +114,9 @@ pub const TRACK_KEYWORDS: [&str; 7] = [
     "reference_extent",
     "reference_preview",
 ];
+
+/// The landing task's keywords (refused with another task).
+pub const LAND_KEYWORDS: [&str; 3] = ["start_height", "landing_gear", "descent_speed"];
 
 /// How keywords that act on the same quantity combine (docs/SCENARIO.md lists these): a keyword the
 /// caller passes is applied, or the call is refused naming both keywords.
@@ -139,6 +143,11 @@ pub const PRECEDENCE: &[(&str, &str, &str)] = &[
          reference_extent, reference_preview",
         "task",
         "the reference keywords apply only with task='track'; given with task='hover': refused",
+    ),
+    (
+        "start_height, landing_gear, descent_speed",
+        "task",
+        "the landing keywords apply only with task='land'; given with another task: refused",
     ),
     (
         "failed_rotors",
@@ -202,13 +211,17 @@ impl EnvConfig {
                 ),
             ));
         }
-        if self.task != Task::Track {
-            if let Some(k) = TRACK_KEYWORDS.iter().find(|k| given(k)) {
+        for (task, keywords) in [(Task::Track, &TRACK_KEYWORDS[..]), (Task::Land, &LAND_KEYWORDS[..])] {
+            if self.task == task {
+                continue;
+            }
+            if let Some(k) = keywords.iter().find(|k| given(k)) {
                 return Err(Error::invalid(
                     *k,
                     self.get(k).unwrap_or(Value::None),
                     format!(
-                        "applies only with task='track', and task is {}",
+                        "applies only with task='{}', and task is {}",
+                        task.name(),
                         self.get("task").unwrap_or(Value::None)
                     ),
                 ));
@@ -340,6 +353,7 @@ impl EnvConfig {
         self.randomization.validate()?;
         self.disturbances.validate()?;
         self.track.validate()?;
+        self.land.validate()?;
         self.reward.validate()?;
         Ok(self)
     }

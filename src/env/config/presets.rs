@@ -9,7 +9,7 @@ use crate::env::faults::{FailedRotors, Faults};
 use crate::env::layout::ObservationLayout;
 use crate::env::randomize::Randomization;
 use crate::env::sensors::Sensors;
-use crate::env::task::{RewardWeights, Task, Track};
+use crate::env::task::{Land, RewardWeights, Task, Track};
 
 use super::{Actuators, EnvConfig, Mode};
 
@@ -37,6 +37,7 @@ impl Default for EnvConfig {
             disturbances: Disturbances::default(),
             task: Task::Hover,
             track: Track::default(),
+            land: Land::default(),
             reward: RewardWeights::default(),
         }
     }

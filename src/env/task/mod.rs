@@ -1,13 +1,16 @@
 //! What the vehicle is asked to do: hold the fixed target (`hover`, the task of `QuadCone-v0` and
-//! `QuadCone-v1`) or follow a reference r(t) drawn per episode (`track`, `QuadConeTrack-v1`). The task
+//! `QuadCone-v1`), follow a reference r(t) drawn per episode (`track`, `QuadConeTrack-v1`) or come down
+//! on a pad (`land`, `QuadConeLand-v1`, whose goal is a descent reference over the pad). The task
 //! sets the goal that the observation's position error, the reward, the termination and `info["distance"]`
 //! are measured to; faults, actuators, sensors, randomisation and disturbances apply to every task as they
 //! are.
 
+pub mod land;
 pub mod track;
 
 use crate::params::Error;
 
+pub use land::{Land, Outcome, Touchdown};
 pub use track::{Reference, ReferenceFamily, Track, MAX_PREVIEW};
 
 /// The task of a batch.
@@ -18,6 +21,8 @@ pub enum Task {
     Hover,
     /// Follow a reference drawn per episode (`track`'s settings are in [`Track`]).
     Track,
+    /// Come down and touch down on the pad (`land`'s settings are in [`Land`]).
+    Land,
 }
 
 impl Task {
@@ -25,10 +30,11 @@ impl Task {
         match name {
             "hover" => Ok(Task::Hover),
             "track" => Ok(Task::Track),
+            "land" => Ok(Task::Land),
             _ => Err(Error::invalid(
                 "task",
                 format!("{name:?}"),
-                "must be 'hover' or 'track'",
+                "must be 'hover', 'track' or 'land'",
             )),
         }
     }
@@ -37,6 +43,7 @@ impl Task {
         match self {
             Task::Hover => "hover",
             Task::Track => "track",
+            Task::Land => "land",
         }
     }
 }

@@ -21,6 +21,7 @@ use rand::Rng;
 
 use crate::params::{check_range, num, Error};
 
+use super::land::Descent;
 use super::Goal;
 
 /// Most preview instants of the observation.
@@ -238,6 +239,8 @@ pub enum Reference {
         /// Σ_j a_jk·sin(ω_jk·t + φ_jk).
         origin: [f64; 3],
     },
+    /// The landing task's descent reference.
+    Descent(Descent),
 }
 
 impl Default for Reference {
@@ -304,6 +307,7 @@ impl Reference {
                 }
                 g
             }
+            Reference::Descent(d) => d.at(t),
         }
     }
 
@@ -331,6 +335,7 @@ impl Reference {
                 }
                 v
             }
+            Reference::Descent(d) => [&[3.0][..], &d.to_values()].concat(),
         }
     }
 
@@ -358,6 +363,7 @@ impl Reference {
                 let block = |b: usize| -> [[f64; 3]; HARMONICS] { std::array::from_fn(|j| three(4 + b * h + 3 * j)) };
                 Ok(Reference::smooth(three(1), block(0), block(1), block(2)))
             }
+            (Some(3), 8) => Ok(Reference::Descent(Descent::from_values(&v[1..]))),
             _ => Err(bad()),
         }
     }
