@@ -13,6 +13,7 @@ stable-baselines3 and onnxruntime are imported by the adapter that needs them, w
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
@@ -23,8 +24,9 @@ from numpy.typing import NDArray
 
 from quadcone_gym import artifacts
 
-__all__ = ["CallablePolicy", "ColumnsPolicy", "OnnxPolicy", "OpenLoopPolicy", "PPOPolicy", "Policy", "ZeroPolicy",
-           "as_policy", "load_policy", "open_loop_policy", "rowwise_linear", "vecnormalize_path", "zero_policy"]
+__all__ = ["NAMED_POLICIES", "CallablePolicy", "ColumnsPolicy", "OnnxPolicy", "OpenLoopPolicy", "PPOPolicy", "Policy",
+           "ScriptedDescentPolicy", "ZeroPolicy", "as_policy", "load_policy", "open_loop_policy", "rowwise_linear",
+           "scripted_descent_policy", "vecnormalize_path", "zero_policy"]
 
 
 @runtime_checkable
@@ -203,8 +205,45 @@ class ZeroPolicy:
         return np.zeros((len(obs), 8), dtype=np.float32)
 
 
+class ScriptedDescentPolicy:
+    """The landing task's reference row: the paper's open-loop inputs (`OpenLoopPolicy`) with every commanded
+    rate lowered by √(1 − a/g), so that the ideal vehicle's thrust falls short of its weight by m·a and it sinks
+    at the constant acceleration ``sink`` = a (m/s²). The default, 0.06 m/s², is the least that brings it down
+    from the highest start (3 m) within the 10 s episode; it touches down at √(2·a·h), 0.42-0.60 m/s from
+    1.5-3 m. No feedback: it shows what the landing task asks beyond the paper's inputs."""
+
+    def __init__(self, sink: float = 0.06) -> None:
+        self.sink = sink
+
+    def _lowered(self, action: NDArray[np.float32], rotor_failed: bool, gravity: float) -> NDArray[np.float32]:
+        scale = math.sqrt(1.0 - self.sink / gravity)
+        out = action.copy()
+        # The rates the open-loop action commands: the cone motors' after a rotor loss, else the rotors';
+        # each action is (a + 1)/2 of its limit.
+        rates = slice(0, 4) if rotor_failed else slice(4, 8)
+        out[rates] = scale * (action[rates] + 1.0) - 1.0
+        return out
+
+    def __call__(self, obs: NDArray[np.float32], env: gym.Env[Any, Any]) -> NDArray[np.float32]:
+        u = env.unwrapped
+        return self._lowered(np.asarray(u.open_loop_action(), dtype=np.float32),  # type: ignore[attr-defined]
+                             bool(u._core.rotor_failed(0)), float(u.params["gravity"]))  # type: ignore[attr-defined]
+
+    def batch(self, obs: NDArray[np.float32], envs: Any) -> NDArray[np.float32]:
+        core = envs.unwrapped._core
+        g = float(core.params()["gravity"])
+        actions = np.asarray(envs.unwrapped.open_loop_actions(), dtype=np.float32)
+        return np.stack([self._lowered(a, bool(core.rotor_failed(i)), g) for i, a in enumerate(actions)])
+
+
 open_loop_policy = OpenLoopPolicy()
 zero_policy = ZeroPolicy()
+scripted_descent_policy = ScriptedDescentPolicy()
+
+
+#: The controllers `as_policy` and `evaluate` take by name.
+NAMED_POLICIES: dict[str, Policy] = {"open_loop": open_loop_policy, "zero": zero_policy,
+                                     "scripted_descent": scripted_descent_policy}
 
 
 def load_policy(path: Path | str, normalization: bool = True, env_kwargs: dict[str, Any] | None = None,
@@ -218,12 +257,12 @@ def load_policy(path: Path | str, normalization: bool = True, env_kwargs: dict[s
 
 
 def as_policy(policy: Any) -> Policy:
-    """``policy`` as a `Policy`: itself when it has ``batch``, the named controller for ``"open_loop"`` and
-    ``"zero"``, `CallablePolicy` (batched) for any other callable."""
+    """``policy`` as a `Policy`: itself when it has ``batch``, the named controller for ``"open_loop"``,
+    ``"zero"`` and ``"scripted_descent"``, `CallablePolicy` (batched) for any other callable."""
     if isinstance(policy, Policy):
         return policy
-    if isinstance(policy, str) and policy in ("open_loop", "zero"):
-        return open_loop_policy if policy == "open_loop" else zero_policy
+    if isinstance(policy, str) and policy in NAMED_POLICIES:
+        return NAMED_POLICIES[policy]
     if callable(policy):
         return CallablePolicy(policy)
     raise TypeError(f"a policy has batch(obs, envs) or is a callable obs -> action, got {type(policy).__name__}")

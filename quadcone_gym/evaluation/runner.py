@@ -13,6 +13,8 @@ every step, m), ``max_tilt`` (largest angle between body Z and world Z, deg, fro
 ``max_distance``, ``fault_time`` and ``action_rate``. With the tracking task (``QuadConeTrack-v1``) the distances
 are to the reference r(t): ``pos_rms`` and ``max_distance`` are EVALUATION.md's ``track_rms`` and ``track_max``,
 and ``track_tilt`` is the largest tilt from t = 2 s on (`TRACK_SETTLE`), after the start's own tilt has settled.
+With the landing task (``QuadConeLand-v1``) the distances are to the descent reference, ``success`` is a landing
+by EVALUATION.md's rule, and ``landing`` and ``touchdown`` are the env's ``info`` entries at the episode's end.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ from quadcone_gym import _core, observation_index
 from quadcone_gym._cli import spec_kwargs
 
 from ..protocol import ENV_ID, PROTOCOL_SEEDS, is_success
-from .policies import Policy, as_policy, load_policy
+from .policies import NAMED_POLICIES, Policy, as_policy, load_policy
 
 __all__ = ["COS_TILT_INDEX", "TRACK_SETTLE", "Episode", "Evaluation", "Trace", "episode_dict", "evaluate",
            "evaluate_batched", "evaluate_mode", "run_episode", "summarize", "tilt_deg"]
@@ -68,13 +70,20 @@ class Episode:
     #: The tracking task: the largest tilt from `TRACK_SETTLE` on (deg); None for hover, or an episode that
     #: ended before it.
     track_tilt: float | None = None
+    #: The landing task: how the episode ended (``info["landing"]``: "landed", "hard", "sliding", "tilted",
+    #: "off_pad", "left_volume", "airborne", "diverged"), and the touchdown's figures (``info["touchdown"]``;
+    #: None without a touchdown). None for the other tasks.
+    landing: str | None = None
+    touchdown: dict[str, float] | None = None
 
 
 def episode_dict(e: Episode) -> dict[str, Any]:
-    """An episode as ``results.json`` writes it: its fields, ``track_tilt`` only for the tracking task."""
+    """An episode as ``results.json`` writes it: its fields, ``track_tilt`` only for the tracking task and
+    ``landing`` and ``touchdown`` only for the landing task."""
     d = asdict(e)
-    if d["track_tilt"] is None:
-        del d["track_tilt"]
+    for key in ("track_tilt", "landing", "touchdown"):
+        if d[key] is None:
+            del d[key]
     return d
 
 
@@ -94,12 +103,15 @@ def tilt_deg(obs: NDArray[np.float32]) -> float:
 
 
 def episode_record(seed: int, ret: float, survived: bool, distances: NDArray[np.float64], max_tilt: float,
-                   steps: int, fault_time: float, action_change: float, track_tilt: float | None = None) -> Episode:
+                   steps: int, fault_time: float, action_change: float, track_tilt: float | None = None,
+                   landing: str | None = None, touchdown: dict[str, float] | None = None) -> Episode:
     """The record of one flown episode from its distances (at the reset and after every step), largest tilt,
-    summed action change and the env's ``fault_time`` (negative or nan: no fault)."""
+    summed action change and the env's ``fault_time`` (negative or nan: no fault). With the landing task's
+    ``landing`` (its outcome), success is a landing (EVALUATION.md's landed rule)."""
+    success = landing == "landed" if landing is not None else is_success(survived, float(distances.max()))
     return Episode(
-        track_tilt=track_tilt,
-        seed=seed, ret=ret, survived=survived, success=is_success(survived, float(distances.max())),
+        track_tilt=track_tilt, landing=landing, touchdown=touchdown,
+        seed=seed, ret=ret, survived=survived, success=success,
         pos_rms=float(np.sqrt(np.mean(distances**2))), max_tilt=max_tilt, steps=steps,
         max_distance=float(distances.max()),
         fault_time=fault_time if math.isfinite(fault_time) and fault_time >= 0 else None,
@@ -139,9 +151,12 @@ def run_episode(env: gym.Env[Any, Any], policy: StepPolicy, seed: int, trace: Tr
             trace.rates.append([float(v) for v in info["applied_rates"]])
     survived = bool(truncated and not terminated)
     settle = settle_step(env)
-    track_tilt = float(max(tilts[settle:])) if "reference" in info and len(tilts) > settle else None
+    lands = "landing" in info
+    tracks = "reference" in info and not lands
+    track_tilt = float(max(tilts[settle:])) if tracks and len(tilts) > settle else None
+    touchdown = {k: float(v) for k, v in info["touchdown"].items()} if "touchdown" in info else None
     return episode_record(seed, ret, survived, np.asarray(distances), float(max(tilts)), steps,
-                          float(info["fault_time"]), action_change, track_tilt)
+                          float(info["fault_time"]), action_change, track_tilt, info.get("landing"), touchdown)
 
 
 def settle_step(env: Any) -> int:
@@ -187,7 +202,9 @@ def evaluate_batched(mode: str | None, policy: Policy, seeds: list[int], trace_s
     cos_tilt = np.ones((k, limit + 1), dtype=np.float32)
     distances[:, 0] = info["distance"]
     cos_tilt[:, 0] = obs[:, COS_TILT_INDEX]
-    tracking = "reference" in info
+    tracking = "reference" in info and envs.unwrapped._core.task == "track"  # type: ignore[attr-defined]
+    landings: list[str | None] = [None] * k
+    touchdowns: list[dict[str, float] | None] = [None] * k
     rets = np.zeros(k)
     steps = np.zeros(k, dtype=np.int64)
     done = np.zeros(k, dtype=bool)
@@ -222,6 +239,11 @@ def evaluate_batched(mode: str | None, policy: Policy, seeds: list[int], trace_s
         ended = live & (terminated | truncated)
         survived[ended] = truncated[ended] & ~terminated[ended]
         fault_times[ended] = info["fault_time"][ended]
+        for j in map(int, np.flatnonzero(ended & info.get("_landing", False))):
+            landings[j] = str(info["landing"][j])
+            if info.get("_touchdown", np.zeros(k, bool))[j]:
+                touchdowns[j] = {name: float(v[j]) for name, v in info["touchdown"].items()
+                                 if not name.startswith("_")}
         done |= ended
     settle = settle_step(envs)
     envs.close()
@@ -236,7 +258,7 @@ def evaluate_batched(mode: str | None, policy: Policy, seeds: list[int], trace_s
         track_tilt = largest_tilt(flown[settle:]) if tracking and len(flown) > settle else None
         episodes.append(episode_record(seed, float(rets[i]), bool(survived[i]), distances[i, : steps[i] + 1],
                                        largest_tilt(flown), int(steps[i]), float(fault_times[i]),
-                                       float(action_change[i]), track_tilt))
+                                       float(action_change[i]), track_tilt, landings[i], touchdowns[i]))
     return episodes, {seeds[i]: tr for i, tr in traced.items()}
 
 
@@ -255,7 +277,21 @@ def summarize(episodes: list[Episode]) -> dict[str, float]:
            if (rates := [e.action_rate for e in episodes if e.action_rate is not None]) else {}),
         **({"track_tilt_mean": float(np.mean(tilts))}
            if (tilts := [e.track_tilt for e in episodes if e.track_tilt is not None]) else {}),
+        **(landing_summary(episodes) if any(e.landing is not None for e in episodes) else {}),
     }
+
+
+def landing_summary(episodes: list[Episode]) -> dict[str, float]:
+    """The landing task's aggregates: the touchdown rate, the mean touchdown vertical and horizontal speed and
+    distance (over the episodes that touched down) and the rate of each way of ending."""
+    touched = [e.touchdown for e in episodes if e.touchdown is not None]
+    out: dict[str, float] = {"touchdown_rate": len(touched) / len(episodes)}
+    for name in ("vertical_speed", "horizontal_speed", "distance", "tilt"):
+        if touched:
+            out[f"touchdown_{name}_mean"] = float(np.mean([t[name] for t in touched]))
+    for outcome in _core.OUTCOMES[1:]:
+        out[f"{outcome}_rate"] = float(np.mean([e.landing == outcome for e in episodes]))
+    return out
 
 
 @dataclass
@@ -290,7 +326,7 @@ def evaluate(policy: Any, env_id: str = ENV_ID, seeds: Iterable[int] = PROTOCOL_
         result = evaluate("models/rotor_loss/model.zip", mode="rotor_loss", seeds=range(1000, 1010))
         print(result.summary["success_rate"], result.episodes[0].pos_rms)
     """
-    if isinstance(policy, Path) or isinstance(policy, str) and policy not in ("open_loop", "zero"):
+    if isinstance(policy, Path) or isinstance(policy, str) and policy not in NAMED_POLICIES:
         policy = load_policy(policy, env_kwargs=spec_kwargs(env_id, env_kwargs))
     seed_list = [int(s) for s in seeds]
     episodes, traces = evaluate_batched(None, as_policy(policy), seed_list, trace_seeds, env_id=env_id,

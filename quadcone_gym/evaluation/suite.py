@@ -24,7 +24,7 @@ from quadcone_gym._cli import file_error
 from quadcone_gym.envs import ENV_PRESETS, OBSERVATION_KEYWORDS, shared_columns
 
 from ..protocol import FIRST_SEED, N_EPISODES, SUCCESS_DISTANCE, overlaps_protocol, seed_span
-from .policies import ColumnsPolicy, Policy, PPOPolicy, open_loop_policy
+from .policies import NAMED_POLICIES, ColumnsPolicy, Policy, PPOPolicy
 from .report import display_path, refill, save_png, training_record
 from .runner import Episode, episode_dict, evaluate_batched, summarize
 
@@ -33,14 +33,17 @@ SUITE_ENV_ID = "QuadCone-v1"
 SUITE_TASKS: dict[str, tuple[str, ...]] = {
     SUITE_ENV_ID: ("robust", "v0_rotor_loss", "open_loop"),
     "QuadConeTrack-v1": ("track", "robust", "open_loop"),
+    "QuadConeLand-v1": ("land", "robust", "scripted_descent"),
 }
 SUITE_CONTROLLERS = tuple(dict.fromkeys(c for cs in SUITE_TASKS.values() for c in cs))
 SUITE_MODELS = {"robust": Path("models/robust/model.zip"), "v0_rotor_loss": Path("models/rotor_loss/model.zip"),
-                "track": Path("models/track/model.zip")}
+                "track": Path("models/track/model.zip"), "land": Path("models/land/model.zip")}
 #: The report of each env's own policy, whose block (and the README's) ``--readme`` refills.
-SUITE_REPORTS = {SUITE_ENV_ID: Path("docs/robust_policy.md"), "QuadConeTrack-v1": Path("docs/tracking.md")}
+SUITE_REPORTS = {SUITE_ENV_ID: Path("docs/robust_policy.md"), "QuadConeTrack-v1": Path("docs/tracking.md"),
+                 "QuadConeLand-v1": Path("docs/landing.md")}
 #: The env each trained controller flies as trained: its policy reads that env's observation.
-CONTROLLER_ENV = {"robust": SUITE_ENV_ID, "v0_rotor_loss": SUITE_ENV_ID, "track": "QuadConeTrack-v1"}
+CONTROLLER_ENV = {"robust": SUITE_ENV_ID, "v0_rotor_loss": SUITE_ENV_ID, "track": "QuadConeTrack-v1",
+                  "land": "QuadConeLand-v1"}
 #: Keyword arguments a controller needs beside the row's: the v0 policy reads v0's observation layout.
 CONTROLLER_KWARGS: dict[str, dict[str, Any]] = {"v0_rotor_loss": {"observation": "v0"}}
 
@@ -92,8 +95,8 @@ def sweep_kwargs(part: str, value: float) -> dict[str, Any]:
 def suite_policy(controller: str, models: dict[str, Path], normalization: bool = True,
                  env_id: str = SUITE_ENV_ID) -> Policy:
     """The controller as the suite flies it on ``env_id``: a trained one on the observation it was trained on."""
-    if controller == "open_loop":
-        return open_loop_policy
+    if controller in NAMED_POLICIES:
+        return NAMED_POLICIES[controller]
     own = CONTROLLER_ENV[controller]
     kwargs = {**ENV_PRESETS[own], **controller_kwargs(controller, models)}
     policy = PPOPolicy(models[controller], normalization=normalization, env_kwargs=kwargs, rowwise=False)
@@ -123,12 +126,16 @@ def suite_command(controller: str, models: dict[str, Path], episodes: int, *, pa
 
 def episode_columns(episodes: list[Episode]) -> dict[str, list[Any]]:
     """A row's episode records as one list per field, floats to 6 significant digits (the suite's
-    results.json keeps them for the robust policy's rows only, to stay small)."""
+    results.json keeps them for the robust policy's rows only, to stay small); a field some episodes lack
+    (the landing task's ``touchdown``) is None in theirs."""
     def short(v: Any) -> Any:
+        if isinstance(v, dict):
+            return {k: short(x) for k, x in v.items()}
         return float(f"{v:.6g}") if isinstance(v, float) else v
 
     records = [episode_dict(e) for e in episodes]
-    return {k: [short(r[k]) for r in records] for k in records[0]} if records else {}
+    keys = dict.fromkeys(k for r in records for k in r)
+    return {k: [short(r.get(k)) for r in records] for k in keys}
 
 
 def run_suite(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
@@ -173,6 +180,9 @@ def run_suite(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     seeds = list(range(args.first_seed, args.first_seed + args.episodes))
     command = " ".join(shlex.quote(a) for a in ["python", *sys.argv])
     rows: list[dict[str, Any]] = []
+    # The episodes' records are kept for the robust policy's rows and those of the landing task's own policy
+    # (its touchdowns make the report's scatter plot).
+    keep_episodes = {"robust", *(("land",) if env_id == "QuadConeLand-v1" else ())}
     for c in controllers:
         for pattern in patterns:
             for cond in conditions:
@@ -185,10 +195,12 @@ def run_suite(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
                        "command": suite_command(c, models, args.episodes, pattern=pattern, condition=cond,
                                                 env_id=env_id),
                        "wall_time_s": round(time.time() - start, 1),
-                       **({"episodes": episode_columns(episodes)} if c == "robust" else {})}
+                       **({"episodes": episode_columns(episodes)} if c in keep_episodes else {})}
                 rows.append(row)
+                landing = (f"  touchdown {row['touchdown_vertical_speed_mean']:.2f} m/s"
+                           if "touchdown_vertical_speed_mean" in row else "")
                 print(f"{c:14s} {pattern:15s} {cond:11s} success {100 * row['success_rate']:5.1f} %  "
-                      f"return {row['return_mean']:7.1f}  pos_rms {row['pos_rms_mean']:.3f} m "
+                      f"return {row['return_mean']:7.1f}  pos_rms {row['pos_rms_mean']:.3f} m{landing} "
                       f"({row['wall_time_s']:.0f} s)", flush=True)
     sweep_rows: list[dict[str, Any]] = []
     for c in controllers:
