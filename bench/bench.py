@@ -311,14 +311,18 @@ def main(argv: list[str] | None = None) -> None:
     rows.append(("v1 scenario, N = 1024", "v0 step, same faults and lag / v0 healthy hover, 30 ms lag", v0l / v0h,
                  f"{v0l:.3f} / {v0h:.3f} µs"))
     # The tasks past hover against QuadCone-v1's hover, on v1's defaults (every scenario part on); the tracking
-    # task draws a mixed reference and previews it. No episode ends (terminate_distance 100 m).
+    # task draws a mixed reference and previews it, the landing task looks for the ground at every physics step.
+    # No episode ends (terminate_distance 100 m; the landing start hovers 2.25 m up, 0.4 s from touching down).
     t = paired({"v1": rust_only_block(1024, 40, preset="v1", terminate_distance=100.0),
-                "track": rust_only_block(1024, 40, preset="v1", task="track", terminate_distance=100.0)},
+                "track": rust_only_block(1024, 40, preset="v1", task="track", terminate_distance=100.0),
+                "land": rust_only_block(1024, 40, preset="v1", task="land", terminate_distance=100.0)},
                4 * repeats + 1)
-    v1h, v1t = (t[k] / 1024 * 1e6 for k in ("v1", "track"))
-    res["tasks_1024"] = {"v1_hover_us_per_env": v1h, "track_us_per_env": v1t}
+    v1h, v1t, v1l = (t[k] / 1024 * 1e6 for k in ("v1", "track", "land"))
+    res["tasks_1024"] = {"v1_hover_us_per_env": v1h, "track_us_per_env": v1t, "land_us_per_env": v1l}
     rows.append(("tasks, N = 1024", "QuadConeTrack-v1 step / QuadCone-v1 step", v1t / v1h,
                  f"{v1t:.3f} / {v1h:.3f} µs"))
+    rows.append(("tasks, N = 1024", "QuadConeLand-v1 step / QuadCone-v1 step", v1l / v1h,
+                 f"{v1l:.3f} / {v1h:.3f} µs"))
     # The thread pair is the most sensitive to other load on the machine: twice the blocks.
     t = paired({"one": rust_only_block(4096, 10, threads=1), "two": rust_only_block(4096, 10, threads=2)},
                2 * repeats + 1)
@@ -369,6 +373,8 @@ def targets(res: dict[str, Any]) -> list[dict[str, Any]]:
          res["scenario_1024"]["v1_us_per_env"] / res["scenario_1024"]["v0_lag_us_per_env"], 1.15, "le"),
         ("QuadConeTrack-v1 step / QuadCone-v1 step, N = 1024", "<= 1.1",
          res["tasks_1024"]["track_us_per_env"] / res["tasks_1024"]["v1_hover_us_per_env"], 1.1, "le"),
+        ("QuadConeLand-v1 step / QuadCone-v1 step, N = 1024", "<= 1.1",
+         res["tasks_1024"]["land_us_per_env"] / res["tasks_1024"]["v1_hover_us_per_env"], 1.1, "le"),
         ("2 threads vs 1, N = 4096", ">= 1.7",
          res["threads_4096"]["one_thread_ms"] / res["threads_4096"]["two_threads_ms"], 1.7, "ge"),
         ("speed-up over SyncVectorEnv, N = 1024", ">= 30",
