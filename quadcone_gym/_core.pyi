@@ -116,6 +116,7 @@ class _EnvKeywords(_PhysicsKeywords, total=False):
     start_height: Sequence[float] | None
     landing_gear: float | None
     descent_speed: Sequence[float] | None
+    ground_effect_radius: float | None
     reward_position: float | None
     reward_velocity: float | None
     reward_body_rate: float | None

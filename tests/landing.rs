@@ -206,3 +206,46 @@ fn a_snapshot_keeps_the_touchdown() {
     assert_eq!(copy.slots()[0].touchdown, core.slots()[0].touchdown);
     assert_eq!(copy.slots()[0].outcome, core.slots()[0].outcome);
 }
+
+/// The nominal start of the ideal healthy vehicle, level at rest at the hover rates of eq. 28-29, with its
+/// centre `h` above the ground; one control step of the zero action (the hover rates within eq. 37: the
+/// rotor actions that command them exactly).
+fn hover_step(h: f64, radius: f64) -> f64 {
+    use quadcone_gym::analysis::hover_rotor_rates;
+    let mut cfg = EnvConfig {
+        mode: Mode::Healthy,
+        task: Task::Land,
+        max_steps: 1000,
+        ..EnvConfig::default()
+    };
+    cfg.land.landing_gear = GEAR;
+    cfg.land.start_height = (h, h);
+    cfg.land.ground_effect_radius = radius;
+    let cfg = cfg.validated().unwrap();
+    let (w13, w24) = hover_rotor_rates(&cfg.params);
+    let max = cfg.params.rotor_rate_max;
+    let a = |w: f64| (2.0 * w / max - 1.0) as f32;
+    let action = [0.0, 0.0, 0.0, 0.0, a(w13), a(w24), a(w13), a(w24)];
+    let mut core = EnvCore::new(cfg, 1, 1).unwrap();
+    core.reset(0, false);
+    assert!((core.slots()[0].state[POS + 2] - h).abs() < 1e-12);
+    core.step(&action, Autoreset::Disabled).unwrap();
+    core.slots()[0].state[VEL + 2]
+}
+
+#[test]
+fn the_ground_effect_lifts_by_cheeseman_and_bennetts_ratio() {
+    // Without it, the hover rates hold the vehicle: zero vertical acceleration near the ground too.
+    assert!(hover_step(0.3, 0.0).abs() < 1e-9);
+    // With it, every rotor's thrust is 1/(1 − (R/4z)²) times its own: a vertical acceleration g·(ratio − 1)
+    // (the thrust points are at the centre's height when level), over one control step of 10 ms.
+    for (h, radius) in [(0.3f64, 0.12f64), (0.5, 0.12), (0.3, 0.06)] {
+        let ratio = 1.0 / (1.0 - (radius / (4.0 * h)).powi(2));
+        let want = G * (ratio - 1.0) * 0.01;
+        let got = hover_step(h, radius);
+        assert!(
+            (got - want).abs() < 1e-3 * want,
+            "h = {h}, R = {radius}: {got} m/s, not {want}"
+        );
+    }
+}

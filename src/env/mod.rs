@@ -320,21 +320,37 @@ fn run(
     // No contact point is farther from the centre than `reach`: above it, no lowest point to look for.
     let reach = at.arm.hypot(cfg.land.landing_gear);
     let mut before = *y;
-    let mut contact = None;
-    let ran = model.step_watched(y, u, n, ext, |s| {
+    let contact = std::cell::Cell::new(None);
+    let mut watch = |s: &State| {
         if s[crate::model::POS + 2] > reach {
             before = *s;
             return false;
         }
         let (height, point) = land::lowest(s, &points);
         if height <= 0.0 && !diverged(s) {
-            contact = Some(point);
+            contact.set(Some(point));
             return true;
         }
         before = *s;
         false
-    });
-    let Some(point) = contact else {
+    };
+    let radius = cfg.land.ground_effect_radius;
+    let ran = if radius > 0.0 {
+        // The ground effect depends on the heights: the extra thrust is updated at every physics step.
+        let mut ran = 0;
+        while ran < n && contact.get().is_none() {
+            let g = land::ground_effect(model, y, radius);
+            let e = External {
+                force: ext.force + g.force,
+                moment: ext.moment + g.moment,
+            };
+            ran += model.step_watched(y, u, 1, &e, &mut watch);
+        }
+        ran
+    } else {
+        model.step_watched(y, u, n, ext, &mut watch)
+    };
+    let Some(point) = contact.get() else {
         return false;
     };
     let dt = cfg.params.dt;

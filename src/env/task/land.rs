@@ -16,13 +16,16 @@
 //!   down over the pad at `descent_speed`'s approach speed, slowing to its touchdown speed
 //!   [`SLOW_HEIGHT`] above the contact height, and on down to [`OVERSHOOT`] below it (so that a vehicle
 //!   following it touches down at the touchdown speed), where it stops.
-//! - **No ground effect** is modelled (docs/landing.md gives the measurement and the literature).
+//! - **Ground effect** (`ground_effect_radius` R > 0; off by default): each rotor's thrust is scaled by
+//!   Cheeseman and Bennett's 1/(1 − (R/4z)²), z the height of its thrust point above the ground (held at
+//!   R/2 or more, where the formula stops being a fit to measurements), as an external force and moment
+//!   updated at every physics step (docs/landing.md gives the measurement and the literature).
 
 use nalgebra::Vector3;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::model::{attitude, State, POS, RATES, VEL};
+use crate::model::{attitude, External, Model, State, CONE_RATE, POS, RATES, ROTOR_RATE, VEL};
 use crate::params::{check_range, num, Error};
 
 use super::Goal;
@@ -64,6 +67,8 @@ pub struct Land {
     pub landing_gear: f64,
     /// The descent reference's approach and touchdown speeds [m/s] (default 0.5 and 0.25).
     pub descent_speed: (f64, f64),
+    /// Rotor radius R of the ground-effect model [m]; 0 = no ground effect (default).
+    pub ground_effect_radius: f64,
 }
 
 impl Default for Land {
@@ -72,6 +77,7 @@ impl Default for Land {
             start_height: (1.5, 3.0),
             landing_gear: 0.05,
             descent_speed: (0.5, 0.25),
+            ground_effect_radius: 0.0,
         }
     }
 }
@@ -91,6 +97,14 @@ impl Land {
                      (the start's position is drawn within 0.1 m of it)",
                     num(self.landing_gear)
                 ),
+            ));
+        }
+        let r = self.ground_effect_radius;
+        if !(r.is_finite() && (0.0..=1.0).contains(&r)) {
+            return Err(Error::invalid(
+                "ground_effect_radius",
+                r,
+                "must be in [0, 1] m (0: no ground effect)",
             ));
         }
         let (fast, slow) = self.descent_speed;
@@ -226,6 +240,37 @@ fn point_height(y: &State, b: &Vector3<f64>) -> (f64, f64) {
     let omega = Vector3::new(y[RATES], y[RATES + 1], y[RATES + 2]);
     let row = r.matrix().row(2).transpose();
     (y[POS + 2] + row.dot(b), y[VEL + 2] + row.dot(&omega.cross(b)))
+}
+
+/// Cheeseman and Bennett's in-ground-effect thrust ratio T/T∞ = 1/(1 − (R/4z)²) of a rotor of radius
+/// `radius` whose disc is `z` above the ground, with z held at R/2 or more.
+pub fn ground_effect_ratio(radius: f64, z: f64) -> f64 {
+    let q = radius / (4.0 * z.max(0.5 * radius));
+    1.0 / (1.0 - q * q)
+}
+
+/// The ground effect as an external force (world) and moment (body): each rotor's extra thrust
+/// (ratio − 1)·k_f·Ω|Ω| along its axis at its thrust point, from the state's motor rates and attitude.
+pub fn ground_effect(model: &Model, y: &State, radius: f64) -> External {
+    let p = model.params();
+    let rot = attitude(y).to_rotation_matrix();
+    let row = rot.matrix().row(2).transpose();
+    let axes = model.rotor_axes(y);
+    let mut force = Vector3::zeros();
+    let mut moment = Vector3::zeros();
+    for (k, axis) in axes.iter().enumerate() {
+        let tip = model.arm_tip(k);
+        let z = y[POS + 2] + row.dot(&tip);
+        let spin = y[CONE_RATE + k] * p.phi.cos() + y[ROTOR_RATE + k];
+        let extra = (ground_effect_ratio(radius, z) - 1.0) * p.k_f * spin * spin.abs();
+        let f = axis * extra;
+        force += f;
+        moment += tip.cross(&f);
+    }
+    External {
+        force: rot * force,
+        moment,
+    }
 }
 
 /// Tilt of a state: the angle between body Z and world Z [deg].
