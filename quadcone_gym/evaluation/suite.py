@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from quadcone_gym import artifacts, scenarios
+from quadcone_gym import _core, artifacts, scenarios
 from quadcone_gym._cli import file_error
 from quadcone_gym.envs import ENV_PRESETS, OBSERVATION_KEYWORDS, shared_columns
 
@@ -260,6 +260,9 @@ def suite_summary(result: dict[str, Any], out_dir: Path) -> str:
     if any(r["controller"] == own for r in rows):
         lines.append(f"\nSuccess [%] of the {own} policy (`" + result["models"].get(own, "?") + "`); bold: below "
                      "target; †: beyond the training ranges.\n\n" + suite_matrix(rows, own))
+    if any(r["controller"] == own and "touchdown_vertical_speed_mean" in r for r in rows):
+        lines.append(f"\nMean touchdown vertical speed [m/s] of the {own} policy (target ≤ 0.3; the landed rule's "
+                     "limit is 0.5):\n\n" + suite_matrix(rows, own, "touchdown_vertical_speed_mean"))
     controllers = list(dict.fromkeys(r["controller"] for r in rows))
     conditions = list(dict.fromkeys(r["condition"] for r in rows))
     if len(controllers) > 1:
@@ -326,9 +329,10 @@ def pct(x: float) -> str:
     return f"{100 * x:.0f}"
 
 
-def suite_matrix(rows: list[dict[str, Any]], controller: str) -> str:
+def suite_matrix(rows: list[dict[str, Any]], controller: str, key: str = "success_rate") -> str:
     """Success [%] of one controller, fault patterns down, conditions across; a row below its target in
-    bold, conditions beyond the training ranges marked †."""
+    bold, conditions beyond the training ranges marked †. With another ``key``: that figure of each row (two
+    decimals), unmarked."""
     mine = [r for r in rows if r["controller"] == controller]
     patterns = list(dict.fromkeys(r["pattern"] for r in mine))
     conditions = list(dict.fromkeys(r["condition"] for r in mine))
@@ -340,6 +344,9 @@ def suite_matrix(rows: list[dict[str, Any]], controller: str) -> str:
             r = next((r for r in mine if r["pattern"] == p and r["condition"] == c), None)
             if r is None:
                 cells.append("")
+                continue
+            if key != "success_rate":
+                cells.append(f"{r[key]:.2f}" if key in r else "-")
                 continue
             cell = pct(r["success_rate"])
             cells.append(f"**{cell}**" if r["success_rate"] < r["target"] else cell)
@@ -374,11 +381,18 @@ def suite_markdown(result: dict[str, Any]) -> str:
         # The tracking task's rows: pos_rms is EVALUATION.md's track_rms, and track_tilt follows max_tilt.
         tracks = any("track_tilt_mean" in r for r in rows)
         tilt_head, tilt_rule = (" track_tilt [deg] |", "---|") if tracks else ("", "")
+        # The landing task's rows: the touchdown's mean vertical speed, and how the others ended.
+        lands = any("touchdown_rate" in r for r in rows)
+        if lands:
+            tilt_head, tilt_rule = " touchdown v_z [m/s] | not landed |", "---|---|"
         out.append("\n### Rows\n\n| controller | pattern | condition | success | target | return (mean ± std) "
                    f"| pos_rms [m] | max_tilt [deg] |{tilt_head} command |\n|---|---|---|---|---|---|---|---|"
                    f"{tilt_rule}---|\n")
         for r in rows:
             tilt = f" {r.get('track_tilt_mean', float('nan')):.2f} |" if tracks else ""
+            if lands:
+                causes = ", ".join(f"{o} {pct(r[o + '_rate'])} %" for o in _core.OUTCOMES[2:] if r.get(o + "_rate"))
+                tilt = f" {r.get('touchdown_vertical_speed_mean', float('nan')):.2f} | {causes or '-'} |"
             out.append(f"| {r['controller']} | {r['pattern']} | {r['condition']} | {pct(r['success_rate'])} % "
                        f"| {pct(r['target'])} % | {r['return_mean']:.1f} ± {r['return_std']:.1f} "
                        f"| {r['pos_rms_mean']:.3f} | {r['max_tilt_mean']:.1f} |{tilt} `{r['command']}` |\n")
