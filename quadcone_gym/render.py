@@ -3,7 +3,9 @@
 The camera looks at the target from a fixed direction; the world frame has Z up. Drawn: the target
 (green cross and ring), the body and its arms (arm 1 red), each cone axis (blue), each rotor disc
 (grey) and thrust vector (orange, length proportional to the thrust; a quarter of the hover weight
-per rotor is 0.1 m), and the ground shadow.
+per rotor is 0.1 m), and the ground shadow. With ``pad`` (the landing task) the camera looks at a point
+over the pad from farther away, and the ground z = 0 is drawn with the pad (green ring of the pad's radius)
+in place of the target.
 """
 
 from __future__ import annotations
@@ -33,8 +35,14 @@ class Renderer:
     """Projects the vehicle's world-frame geometry to an RGB image."""
 
     def __init__(self, target: NDArray[np.float64], weight_per_rotor: float, width: int = 480,
-                 height: int = 480, scale: float = 500.0) -> None:
+                 height: int = 480, scale: float = 500.0, pad: tuple[float, float, float] | None = None) -> None:
+        """``pad``: (x, y, radius) of the landing task's pad on the ground z = 0 [m]; the camera then looks at
+        1.5 m over it and shows about 4 m."""
         self.pg = _pygame()
+        self.pad = pad
+        if pad is not None:
+            target = np.array([pad[0], pad[1], 1.5])
+            scale = min(width, height) / 4.0
         self.width, self.height, self.scale = width, height, scale
         self.target = np.asarray(target, dtype=np.float64)
         self.weight_per_rotor = weight_per_rotor
@@ -60,19 +68,25 @@ class Renderer:
         pg = self.pg
         s = self.surface
         s.fill((250, 250, 247) if not rotor_failed else (253, 240, 236))
-        ground = self.target[2] - 0.5
+        ground = self.target[2] - 0.5 if self.pad is None else 0.0
+        half = 0.5 if self.pad is None else 1.0
         # Ground grid.
-        for k in np.linspace(-0.5, 0.5, 6):
+        for k in np.linspace(-half, half, 6):
             c = (215, 215, 210)
-            self._line(c, self.target + [k, -0.5, ground - self.target[2]],
-                       self.target + [k, 0.5, ground - self.target[2]], 1)
-            self._line(c, self.target + [-0.5, k, ground - self.target[2]],
-                       self.target + [0.5, k, ground - self.target[2]], 1)
-        # Target.
+            self._line(c, self.target + [k, -half, ground - self.target[2]],
+                       self.target + [k, half, ground - self.target[2]], 1)
+            self._line(c, self.target + [-half, k, ground - self.target[2]],
+                       self.target + [half, k, ground - self.target[2]], 1)
         t = self.target
-        for axis in np.eye(3):
-            self._line((40, 160, 60), t - 0.04 * axis, t + 0.04 * axis, 2)
-        pg.draw.circle(s, (40, 160, 60), self.project(t), 10, 1)
+        if self.pad is None:  # the target
+            for axis in np.eye(3):
+                self._line((40, 160, 60), t - 0.04 * axis, t + 0.04 * axis, 2)
+            pg.draw.circle(s, (40, 160, 60), self.project(t), 10, 1)
+        else:  # the pad
+            x, y, r = self.pad
+            ring = [self.project(np.array([x + r * np.cos(a), y + r * np.sin(a), 0.0]))
+                    for a in np.linspace(0.0, 2 * np.pi, 32, endpoint=False)]
+            pg.draw.polygon(s, (40, 160, 60), ring, 2)
         pos = np.asarray(geometry["position"])
         tips = pos + np.asarray(geometry["arm_tips"])
         # Shadow.

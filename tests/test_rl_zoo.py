@@ -21,7 +21,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @pytest.mark.parametrize(("conf", "env_id", "mode"), [("rotor_loss.yml", "QuadCone-v0", "rotor_loss"),
                                                       ("robust.yml", "QuadCone-v1", "fault_injection"),
-                                                      ("track.yml", "QuadConeTrack-v1", "fault_injection")])
+                                                      ("track.yml", "QuadConeTrack-v1", "fault_injection"),
+                                                      ("land.yml", "QuadConeLand-v1", "fault_injection")])
 def test_rl_zoo3_trains_the_yaml_s_env_and_mode(conf: str, env_id: str, mode: str, tmp_path: Path) -> None:
     hp = tmp_path / conf
     # A tiny budget: one rollout of 4 envs x 512 steps.

@@ -27,6 +27,7 @@ from quadcone_gym._cli import (
     parse_env_kwargs,
     spec_kwargs,
 )
+from quadcone_gym.envs import ENV_IDS
 from quadcone_gym.render import annotate
 
 from ..protocol import FIRST_SEED, is_success
@@ -44,8 +45,13 @@ TEXT = (40, 40, 50)
 def overlay_lines(info: dict[str, Any], title: str) -> list[tuple[str, tuple[int, int, int]]]:
     failed = [k + 1 for k, f in enumerate(info["failed_mask"]) if f]
     status = ("rotor motors failed: " + " ".join(map(str, failed))) if failed else "rotor motors: all working"
-    return [(title, TEXT), (f"t = {info['time']:5.2f} s   distance = {info['distance']:.3f} m", TEXT),
-            (status, FAILED if failed else HEALTHY)]
+    lines = [(title, TEXT), (f"t = {info['time']:5.2f} s   distance = {info['distance']:.3f} m", TEXT),
+             (status, FAILED if failed else HEALTHY)]
+    if "touchdown" in info:  # the landing task's touchdown
+        td = info["touchdown"]
+        lines.append((f"{info['landing']}: {td['vertical_speed']:.2f} m/s down, {td['horizontal_speed']:.2f} m/s "
+                      f"across, {td['distance']:.2f} m off", HEALTHY if info["landing"] == "landed" else FAILED))
+    return lines
 
 
 def record(env: gym.Env[Any, Any], policy: Any, seed: int, fps: int, title: str,
@@ -69,8 +75,9 @@ def record(env: gym.Env[Any, Any], policy: Any, seed: int, fps: int, title: str,
             captions.append(overlay_lines(info, title))
             frames.append(annotate(env.render(), captions[-1]))  # type: ignore[arg-type]
     ended = "terminated" if terminated else "truncated" if truncated else "stopped"
+    success = info["landing"] == "landed" if "landing" in info else is_success(ended == "truncated", max_distance)
     return frames, {"steps": steps, "ended": ended, "max_distance": max_distance, "captions": captions,
-                    "success": is_success(ended == "truncated", max_distance)}
+                    "success": success}
 
 
 def write(frames: list[NDArray[np.uint8]], out: Path, fps: int) -> None:
@@ -97,7 +104,7 @@ def build_parser(doc: str | None = None) -> argparse.ArgumentParser:
                         help="policy file (default: models/<mode>/model.zip on v0, models/robust/model.zip on v1)")
     parser.add_argument("--controller", choices=CONTROLLERS, default="ppo",
                         help="ppo (the policy of --model), open_loop (the paper's inputs) or zero")
-    parser.add_argument("--env", dest="env_id", choices=["QuadCone-v0", "QuadCone-v1"], default=None,
+    parser.add_argument("--env", dest="env_id", choices=list(ENV_IDS), default=None,
                         help="env (default: the policy's training.json's, else QuadCone-v0)")
     parser.add_argument("--mode", choices=MODES, default=None)
     parser.add_argument("--pattern", choices=scenarios.PATTERNS, default=None, help="v1 fault pattern")
@@ -136,8 +143,8 @@ def main(argv: list[str] | None = None, doc: str | None = None) -> int:
         env_id, env_kwargs = artifacts.trained_env(model) if args.controller == "ppo" else ("QuadCone-v0", {})
     except artifacts.ArtifactError as exc:
         file_error(parser, f"--model: {exc}")
-    if args.pattern is not None or args.condition is not None:
-        env_id = "QuadCone-v1"
+    if (args.pattern is not None or args.condition is not None) and env_id == "QuadCone-v0":
+        env_id = "QuadCone-v1"  # the fault patterns and conditions are v1's (and the tasks past hover's)
     env_id = args.env_id or env_id
     if args.pattern is not None:
         env_kwargs.update(scenarios.pattern(args.pattern))
