@@ -35,14 +35,18 @@ class Renderer:
     """Projects the vehicle's world-frame geometry to an RGB image."""
 
     def __init__(self, target: NDArray[np.float64], weight_per_rotor: float, width: int = 480,
-                 height: int = 480, scale: float = 500.0, pad: tuple[float, float, float] | None = None) -> None:
+                 height: int = 480, scale: float = 500.0, pad: tuple[float, float, float] | None = None,
+                 span: float | None = None) -> None:
         """``pad``: (x, y, radius) of the landing task's pad on the ground z = 0 [m]; the camera then looks at
-        1.5 m over it and shows about 4 m."""
+        1.5 m over it and shows about 4 m. ``span``: the width shown [m] (the tracking task's 3 m), in place
+        of ``scale``."""
         self.pg = _pygame()
         self.pad = pad
         if pad is not None:
             target = np.array([pad[0], pad[1], 1.5])
             scale = min(width, height) / 4.0
+        elif span is not None:
+            scale = min(width, height) / span
         self.width, self.height, self.scale = width, height, scale
         self.target = np.asarray(target, dtype=np.float64)
         self.weight_per_rotor = weight_per_rotor
@@ -64,7 +68,9 @@ class Renderer:
               width: int = 2) -> None:
         self.pg.draw.line(self.surface, color, self.project(a), self.project(b), width)
 
-    def draw(self, geometry: dict[str, Any], rotor_failed: bool) -> NDArray[np.uint8]:
+    def draw(self, geometry: dict[str, Any], rotor_failed: bool,
+             goal: NDArray[np.float64] | None = None) -> NDArray[np.uint8]:
+        """The frame; ``goal`` (the tracking task's r(t)) is drawn as the target's cross and ring where it is."""
         pg = self.pg
         s = self.surface
         s.fill((250, 250, 247) if not rotor_failed else (253, 240, 236))
@@ -77,7 +83,7 @@ class Renderer:
                        self.target + [k, half, ground - self.target[2]], 1)
             self._line(c, self.target + [-half, k, ground - self.target[2]],
                        self.target + [half, k, ground - self.target[2]], 1)
-        t = self.target
+        t = self.target if goal is None else np.asarray(goal, dtype=np.float64)
         if self.pad is None:  # the target
             for axis in np.eye(3):
                 self._line((40, 160, 60), t - 0.04 * axis, t + 0.04 * axis, 2)

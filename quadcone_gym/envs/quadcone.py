@@ -459,9 +459,13 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         if self._renderer is None:
             p = self._core.params()
             # The landing task: the ground and the pad under the target (its radius, the landed rule's 0.3 m).
-            pad = (float(self.target[0]), float(self.target[1]), 0.3) if self._core.task == "land" else None
-            self._renderer = Renderer(self.target, p["mass"] * p["gravity"] / 4.0, *self.render_size, pad=pad)
-        frame = self._renderer.draw(self._core.geometry(0), self._core.rotor_failed(0))
+            # The tracking task: a 3 m view of the target and the reference moving through it.
+            task = self._core.task
+            pad = (float(self.target[0]), float(self.target[1]), 0.3) if task == "land" else None
+            self._renderer = Renderer(self.target, p["mass"] * p["gravity"] / 4.0, *self.render_size, pad=pad,
+                                      span=3.0 if task == "track" else None)
+        goal = self._core.details()["reference"][0] if self._core.task == "track" else None
+        frame = self._renderer.draw(self._core.geometry(0), self._core.rotor_failed(0), goal)
         if self.render_mode == "human":
             self._renderer.show(self.metadata["render_fps"])
             return None
