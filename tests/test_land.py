@@ -196,3 +196,32 @@ def test_the_evaluation_records_landings_and_the_scripted_descent_is_a_reference
             rates.append(env.step(policy(obs, env))[4]["applied_rates"])
         nonzero = rates[0] != 0
         np.testing.assert_allclose(rates[1][nonzero] / rates[0][nonzero], math.sqrt(1 - 0.06 / 9.8), rtol=1e-6)
+
+
+@pytest.mark.slow
+def test_the_landing_policy_flies_its_reported_success() -> None:
+    """models/land against its report (docs/landing/results.json): 8 protocol seeds per fault pattern at v1's
+    defaults; the landed rate is at least 80 % of the row's reported figure, and the touchdowns are as soft as
+    reported (mean vertical speed within 0.1 m/s of the row's)."""
+    import json
+    from pathlib import Path
+
+    from quadcone_gym import scenarios
+    from quadcone_gym.evaluation import suite
+    from quadcone_gym.evaluation.runner import evaluate_batched
+
+    root = Path(__file__).resolve().parents[1]
+    models = {"land": root / "models" / "land" / "model.zip"}
+    report = json.loads((root / "docs" / "landing" / "results.json").read_text())
+    assert report["env_id"] == "QuadConeLand-v1"
+    policy = suite.suite_policy("land", models, env_id="QuadConeLand-v1")
+    rows = {(r["controller"], r["pattern"], r["condition"]): r for r in report["rows"]}
+    for pattern in scenarios.PATTERNS:
+        row = rows["land", pattern, "defaults"]
+        assert row["env_kwargs"] == {**scenarios.pattern(pattern), **suite.controller_kwargs("land", models)}
+        episodes, _ = evaluate_batched(None, policy, list(range(1000, 1008)), env_id="QuadConeLand-v1",
+                                       env_kwargs=row["env_kwargs"])
+        landed = np.mean([e.success for e in episodes])
+        assert landed >= 0.8 * row["success_rate"], (pattern, landed, row["success_rate"])
+        speeds = [e.touchdown["vertical_speed"] for e in episodes if e.touchdown is not None]
+        assert abs(np.mean(speeds) - row["touchdown_vertical_speed_mean"]) < 0.1, (pattern, np.mean(speeds))

@@ -238,7 +238,7 @@ def run_suite(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         report = SUITE_REPORTS[env_id]
         for doc in (Path("README.md"), report):
             refill(doc, display_path(args.out / "summary.md"), summary)
-        if env_id == SUITE_ENV_ID:
+        if env_id in (SUITE_ENV_ID, "QuadConeLand-v1"):
             refill(report, display_path(args.out / "targets.md"), targets)
     print()
     print(text)

@@ -9,7 +9,8 @@
 #   python train/train.py --hyperparams train/hyperparams/land.yml --init-model runs/land_init/model.zip \
 #       --full-budget --seed 0 --out runs/land
 #
-# The learning rate is a third of robust.yml's, for a policy that is trained on rather than from scratch.
+# The learning rate is a third of robust.yml's, for a policy that is trained on rather than from scratch. The
+# 3M steps took 918 s on this machine (2-core CPU, the CI suite running beside it for the first part).
 QuadConeLand-v1:
   env_kwargs:
     mode: fault_injection
@@ -20,7 +21,7 @@ QuadConeLand-v1:
     - quadcone_gym.sb3.ActionRatePenalty:
         weight: 0.5
   n_envs: 32
-  n_timesteps: 1000000
+  n_timesteps: 3000000
   policy: MlpPolicy
   n_steps: 512
   batch_size: 4096
