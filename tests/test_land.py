@@ -34,6 +34,9 @@ def test_the_start_hovers_over_the_pad_at_a_height_in_its_range() -> None:
         assert abs(obs[V1_LEN + 5] - (state[2] - 0.05)) < 0.2
         assert "touchdown" not in info and "landing" not in info
         np.testing.assert_allclose(info["reference"][:2], [0.0, 0.0])
+        # The drawn height is the descent reference's start, and the start's centre within 0.1 m of it.
+        assert info["scenario"]["start_height"] == info["reference"][2]
+        assert abs(state[2] - info["scenario"]["start_height"]) <= 0.1
     assert 1.4 <= min(heights) < 1.8 and 2.7 < max(heights) <= 3.1
 
 

@@ -365,8 +365,8 @@ impl EnvCoreHandle {
 
     /// The draws of environment `i`'s episode, every entry of a fixed shape: its parameters, which rotor
     /// motors fail (`fault_mask`, arms 1-4) and when, the sensor bias, the wind, the gusts (padded to the
-    /// configured count: an absent gust has duration 0) and the actuation and observation delays (in
-    /// physics steps, like the keywords).
+    /// configured count: an absent gust has duration 0), the actuation and observation delays (in
+    /// physics steps, like the keywords) and, with the landing task, the start's height above the pad.
     fn scenario<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyDict>> {
         self.check_index(i)?;
         let d = PyDict::new(py);
@@ -569,7 +569,7 @@ impl EnvCoreHandle {
         let scalar = |v: f64| (vec![], Column::Float(vec![v]));
         let vector = |v: Vec<f64>, shape: Vec<usize>| (shape, Column::Float(v));
         let faulty = s.faults.pending.iter().any(|f| *f);
-        let entries: Vec<(&'static str, (Vec<usize>, Column))> = vec![
+        let mut entries: Vec<(&'static str, (Vec<usize>, Column))> = vec![
             ("mass", scalar(p.mass)),
             ("body_inertia", vector(p.body_inertia.to_vec(), vec![3])),
             ("k_f", scalar(p.k_f)),
@@ -607,6 +607,10 @@ impl EnvCoreHandle {
             ("action_delay", (vec![], Column::Int(s.delays.action as i64))),
             ("observation_delay", (vec![], Column::Int(s.delays.observation as i64))),
         ];
+        if let env::Reference::Descent(d) = s.reference {
+            // The landing task: the start's height, drawn last.
+            entries.push(("start_height", scalar(d.top)));
+        }
         entries.into_iter().map(|(name, (shape, c))| (name, shape, c)).collect()
     }
 
