@@ -211,18 +211,23 @@ pub const fn action_history_entry(start: usize, steps: usize) -> ObsEntry {
     )
 }
 
+/// The goal part's first block, the velocity of the task's reference, in `block` (3 entries).
+const fn reference_velocity_entry(block: Block, meaning: &'static str) -> ObsEntry {
+    entry(
+        "reference_velocity",
+        block,
+        Some((-VEL_BOUND as f32, VEL_BOUND as f32)),
+        "m/s",
+        meaning,
+    )
+}
+
 /// The tracking task's blocks after a sensed part of `start` entries: the reference's velocity ṙ(t) and
 /// its preview r(t + τ) − r(t) at `preview` instants (exact: the reference is the controller's own).
 pub const fn goal_entries(start: usize, preview: usize) -> [ObsEntry; 2] {
     let velocity = Block { start, len: 3 };
     [
-        entry(
-            "reference_velocity",
-            velocity,
-            Some((-VEL_BOUND as f32, VEL_BOUND as f32)),
-            "m/s",
-            "the reference's velocity ṙ(t) (world)",
-        ),
+        reference_velocity_entry(velocity, "the reference's velocity ṙ(t) (world)"),
         entry(
             "reference_preview",
             velocity.then(3 * preview),
@@ -238,13 +243,7 @@ pub const fn goal_entries(start: usize, preview: usize) -> [ObsEntry; 2] {
 pub const fn land_entries(start: usize) -> [ObsEntry; 2] {
     let velocity = Block { start, len: 3 };
     [
-        entry(
-            "reference_velocity",
-            velocity,
-            Some((-VEL_BOUND as f32, VEL_BOUND as f32)),
-            "m/s",
-            "the descent reference's velocity (world)",
-        ),
+        reference_velocity_entry(velocity, "the descent reference's velocity (world)"),
         entry(
             "pad_offset",
             velocity.then(3),

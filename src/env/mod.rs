@@ -231,7 +231,6 @@ fn integrate(cfg: &EnvConfig, nominal: &Model, slot: &mut Slot, command: &Inputs
         let at = Clock {
             steps: slot.steps,
             done: 0,
-            arm: slot.params.arm_length,
         };
         run(cfg, model, &mut slot.state, &mut slot.touchdown, at, &u, s, &ext);
         return u;
@@ -251,7 +250,6 @@ fn integrate(cfg: &EnvConfig, nominal: &Model, slot: &mut Slot, command: &Inputs
         let clock = Clock {
             steps: slot.steps,
             done,
-            arm: slot.params.arm_length,
         };
         let touched = run(
             cfg,
@@ -290,13 +288,11 @@ fn integrate(cfg: &EnvConfig, nominal: &Model, slot: &mut Slot, command: &Inputs
     last
 }
 
-/// Where a run of physics steps starts: after `steps` control steps and `done` physics steps of this one, on
-/// a vehicle of arm length `arm`.
+/// Where a run of physics steps starts: after `steps` control steps and `done` physics steps of this one.
 #[derive(Clone, Copy)]
 struct Clock {
     steps: u32,
     done: usize,
-    arm: f64,
 }
 
 /// Runs `n` physics steps of `u`: in one call, or, with the landing task, one at a time until the vehicle's
@@ -316,9 +312,11 @@ fn run(
         model.step_external(y, u, n, ext);
         return false;
     }
-    let points = land::contact_points(at.arm, cfg.land.landing_gear);
+    // The episode's own vehicle (`model` is the slot's when its parameters are drawn).
+    let arm = model.params().arm_length;
+    let points = land::contact_points(arm, cfg.land.landing_gear);
     // No contact point is farther from the centre than `reach`: above it, no lowest point to look for.
-    let reach = at.arm.hypot(cfg.land.landing_gear);
+    let reach = arm.hypot(cfg.land.landing_gear);
     let mut before = *y;
     let contact = std::cell::Cell::new(None);
     let mut watch = |s: &State| {

@@ -13,7 +13,7 @@ use super::layout::{
     OBS_ROTOR_RATES, OBS_SIN_CONE_ANGLES, OBS_VELOCITY,
 };
 use super::sensors::Sensed;
-use super::task::land::contact_points;
+use super::task::land::{contact_points, lowest_at};
 use super::task::{Goal, Reference, Task};
 
 /// Number of reward terms (see [`REWARD_TERMS`]).
@@ -164,11 +164,8 @@ pub fn observe(cfg: &EnvConfig, sensed: &Sensed, failed: [bool; 4], reference: &
 /// The measured height of the lowest point above the ground [m], from the measured position and attitude
 /// and the nominal geometry.
 fn lowest_measured(cfg: &EnvConfig, sensed: &Sensed) -> f64 {
-    let row = sensed.rotation.matrix().row(2).transpose();
-    contact_points(cfg.params.arm_length, cfg.land.landing_gear)
-        .iter()
-        .map(|b| sensed.state[POS + 2] + row.dot(b))
-        .fold(f64::INFINITY, f64::min)
+    let points = contact_points(cfg.params.arm_length, cfg.land.landing_gear);
+    lowest_at(sensed.state[POS + 2], &sensed.rotation, &points).0
 }
 
 /// Distance from a state's position to the goal [m] (reward, termination and `info["distance"]`).

@@ -21,7 +21,7 @@
 //!   R/2 or more, where the formula stops being a fit to measurements), as an external force and moment
 //!   updated at every physics step (docs/landing.md gives the measurement and the literature).
 
-use nalgebra::Vector3;
+use nalgebra::{Rotation3, Vector3};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
@@ -222,13 +222,17 @@ pub fn contact_points(arm: f64, gear: f64) -> [Vector3<f64>; CONTACT_POINTS] {
 
 /// The height of the vehicle's lowest point above the ground [m], and which point it is.
 pub fn lowest(y: &State, points: &[Vector3<f64>; CONTACT_POINTS]) -> (f64, usize) {
-    let r = attitude(y).to_rotation_matrix();
-    let row = r.matrix().row(2);
+    lowest_at(y[POS + 2], &attitude(y).to_rotation_matrix(), points)
+}
+
+/// [`lowest`] of a body whose centre is `z` above the ground with attitude `rotation` (body→world).
+pub fn lowest_at(z: f64, rotation: &Rotation3<f64>, points: &[Vector3<f64>; CONTACT_POINTS]) -> (f64, usize) {
+    let row = rotation.matrix().row(2).transpose();
     let mut best = (f64::INFINITY, 0);
     for (k, b) in points.iter().enumerate() {
-        let z = y[POS + 2] + row.dot(&b.transpose());
-        if z < best.0 {
-            best = (z, k);
+        let height = z + row.dot(b);
+        if height < best.0 {
+            best = (height, k);
         }
     }
     best
@@ -281,23 +285,26 @@ pub fn tilt_deg(y: &State) -> f64 {
         .to_degrees()
 }
 
+/// The cubic Hermite interpolant at fraction `s` of a step of `dt` between (value, rate) `a` at its start
+/// and `b` at its end: exact for any quantity that is a cubic in t.
+fn hermite(s: f64, a: (f64, f64), b: (f64, f64), dt: f64) -> f64 {
+    let (s2, s3) = (s * s, s * s * s);
+    (2.0 * s3 - 3.0 * s2 + 1.0) * a.0
+        + (s3 - 2.0 * s2 + s) * dt * a.1
+        + (-2.0 * s3 + 3.0 * s2) * b.0
+        + (s3 - s2) * dt * b.1
+}
+
 /// Where, inside a physics step of `dt` from `before` to `after`, the point `b` reaches the ground: the
 /// fraction in (0, 1] at which the cubic Hermite interpolant of its height crosses zero (bisection; the
 /// interpolant is positive at 0 and at most zero at 1).
 pub fn contact_fraction(before: &State, after: &State, b: &Vector3<f64>, dt: f64) -> f64 {
     let (h0, d0) = point_height(before, b);
     let (h1, d1) = point_height(after, b);
-    let hermite = |s: f64| {
-        let (s2, s3) = (s * s, s * s * s);
-        (2.0 * s3 - 3.0 * s2 + 1.0) * h0
-            + (s3 - 2.0 * s2 + s) * dt * d0
-            + (-2.0 * s3 + 3.0 * s2) * h1
-            + (s3 - s2) * dt * d1
-    };
     let (mut lo, mut hi) = (0.0f64, 1.0f64);
     for _ in 0..64 {
         let mid = 0.5 * (lo + hi);
-        if hermite(mid) > 0.0 {
+        if hermite(mid, (h0, d0), (h1, d1), dt) > 0.0 {
             lo = mid;
         } else {
             hi = mid;
@@ -346,13 +353,9 @@ impl Touchdown {
         pad: [f64; 2],
     ) -> Self {
         let lerp = |k: usize| before[k] + fraction * (after[k] - before[k]);
-        let hermite = |k: usize| {
-            let s = fraction;
-            let (s2, s3) = (s * s, s * s * s);
-            (2.0 * s3 - 3.0 * s2 + 1.0) * before[POS + k]
-                + (s3 - 2.0 * s2 + s) * dt * before[VEL + k]
-                + (-2.0 * s3 + 3.0 * s2) * after[POS + k]
-                + (s3 - s2) * dt * after[VEL + k]
+        let position = |k: usize| {
+            let at = |y: &State| (y[POS + k], y[VEL + k]);
+            hermite(fraction, at(before), at(after), dt)
         };
         let rates = Vector3::new(lerp(RATES), lerp(RATES + 1), lerp(RATES + 2));
         let (t0, t1) = (tilt_deg(before), tilt_deg(after));
@@ -363,7 +366,7 @@ impl Touchdown {
             horizontal_speed: lerp(VEL).hypot(lerp(VEL + 1)),
             tilt: t0 + fraction * (t1 - t0),
             body_rate: rates.norm(),
-            distance: (hermite(0) - pad[0]).hypot(hermite(1) - pad[1]),
+            distance: (position(0) - pad[0]).hypot(position(1) - pad[1]),
         }
     }
 
