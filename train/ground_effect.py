@@ -38,12 +38,6 @@ def rotor_radius() -> float:
     return 0.5 * (k_f * 4 * math.pi**2 / (C_T * RHO)) ** 0.25
 
 
-def ratio(radius: float, z: float) -> float:
-    """Cheeseman and Bennett's T/T∞ at height z (held at R/2 or more, as the env does)."""
-    q = radius / (4 * max(z, radius / 2))
-    return 1 / (1 - q * q)
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
@@ -56,7 +50,7 @@ def main(argv: list[str] | None = None) -> int:
              "| rotor height above ground z [m] | z / R | T / T∞ (Cheeseman-Bennett) | extra acceleration [m/s²] |",
              "|---|---|---|---|"]
     for z in (3.0, 1.5, 1.0, 0.5, 0.3, 2 * radius, radius, gear):
-        r = ratio(radius, z)
+        r = _core.ground_effect_ratio(radius, z)  # the ratio the env applies
         lines.append(f"| {z:.3f} | {z / radius:.2f} | {r:.4f} | {9.8 * (r - 1):.3f} |")
     lines += ["", f"At touchdown the rotors are at the feet's height, landing_gear = {gear} m, above the ground.", ""]
     models = dict(suite.SUITE_MODELS)

@@ -123,3 +123,19 @@ pub fn clip_admissible(
 pub fn default_params(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     params_dict(py, &Params::default())
 }
+
+/// Cheeseman and Bennett's in-ground-effect thrust ratio T/T∞ = 1/(1 − (R/4z)²) of a rotor of radius
+/// `radius` [m] whose disc is `z` [m] above the ground, with z held at R/2 or more: the ratio the landing
+/// task's `ground_effect_radius` applies to each rotor.
+#[pyfunction]
+pub fn ground_effect_ratio(radius: f64, z: f64) -> PyResult<f64> {
+    if !(radius.is_finite() && radius > 0.0) {
+        return Err(PyValueError::new_err(format!(
+            "radius = {radius} is invalid: must be finite and > 0"
+        )));
+    }
+    if !z.is_finite() {
+        return Err(PyValueError::new_err(format!("z = {z} is invalid: must be finite")));
+    }
+    Ok(crate::env::task::land::ground_effect_ratio(radius, z))
+}

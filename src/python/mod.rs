@@ -36,6 +36,7 @@ pub fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(closed_forms::centripetal_force, m)?)?;
     m.add_function(wrap_pyfunction!(closed_forms::trade_off_cost, m)?)?;
     m.add_function(wrap_pyfunction!(closed_forms::trade_off_minimizer, m)?)?;
+    m.add_function(wrap_pyfunction!(closed_forms::ground_effect_ratio, m)?)?;
     m.add_function(wrap_pyfunction!(closed_forms::is_admissible, m)?)?;
     m.add_function(wrap_pyfunction!(closed_forms::clip_admissible, m)?)?;
     m.add_function(wrap_pyfunction!(closed_forms::default_params, m)?)?;
