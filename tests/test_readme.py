@@ -57,6 +57,7 @@ def test_readme_quotes_the_time_to_a_policy() -> None:
     ("docs/robust_policy.md", "docs/robust_policy/seeds.md", "train/seeds.py --doc docs/robust_policy.md"),
     ("README.md", "docs/tracking/summary.md", "train/evaluate.py --suite --env-id QuadConeTrack-v1 --readme"),
     ("docs/tracking.md", "docs/tracking/summary.md", "train/evaluate.py --suite --env-id QuadConeTrack-v1 --readme"),
+    ("docs/tracking.md", "docs/tracking/targets.md", "train/evaluate.py --suite --env-id QuadConeTrack-v1 --readme"),
     ("README.md", "docs/landing/summary.md", "train/evaluate.py --suite --env-id QuadConeLand-v1 --readme"),
     ("docs/landing.md", "docs/landing/summary.md", "train/evaluate.py --suite --env-id QuadConeLand-v1 --readme"),
     ("docs/landing.md", "docs/landing/targets.md", "train/evaluate.py --suite --env-id QuadConeLand-v1 --readme"),

@@ -151,12 +151,16 @@ def run_episode(env: gym.Env[Any, Any], policy: StepPolicy, seed: int, trace: Tr
             trace.rates.append([float(v) for v in info["applied_rates"]])
     survived = bool(truncated and not terminated)
     settle = settle_step(env)
-    lands = "landing" in info
-    tracks = "reference" in info and not lands
+    tracks = is_tracking(env)
     track_tilt = float(max(tilts[settle:])) if tracks and len(tilts) > settle else None
     touchdown = {k: float(v) for k, v in info["touchdown"].items()} if "touchdown" in info else None
     return episode_record(seed, ret, survived, np.asarray(distances), float(max(tilts)), steps,
                           float(info["fault_time"]), action_change, track_tilt, info.get("landing"), touchdown)
+
+
+def is_tracking(env: Any) -> bool:
+    """Whether ``env`` (an env or a vector env) poses the tracking task, whose records have ``track_tilt``."""
+    return bool(env.unwrapped._core.task == "track")
 
 
 def settle_step(env: Any) -> int:
@@ -202,7 +206,7 @@ def evaluate_batched(mode: str | None, policy: Policy, seeds: list[int], trace_s
     cos_tilt = np.ones((k, limit + 1), dtype=np.float32)
     distances[:, 0] = info["distance"]
     cos_tilt[:, 0] = obs[:, COS_TILT_INDEX]
-    tracking = "reference" in info and envs.unwrapped._core.task == "track"  # type: ignore[attr-defined]
+    tracking = is_tracking(envs)
     landings: list[str | None] = [None] * k
     touchdowns: list[dict[str, float] | None] = [None] * k
     rets = np.zeros(k)

@@ -180,9 +180,9 @@ def run_suite(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     seeds = list(range(args.first_seed, args.first_seed + args.episodes))
     command = " ".join(shlex.quote(a) for a in ["python", *sys.argv])
     rows: list[dict[str, Any]] = []
-    # The episodes' records are kept for the robust policy's rows and those of the landing task's own policy
-    # (its touchdowns make the report's scatter plot).
-    keep_episodes = {"robust", *(("land",) if env_id == "QuadConeLand-v1" else ())}
+    # The episodes' records are kept for the robust policy's rows and those of the landing policy (its
+    # touchdowns make the report's scatter plot).
+    keep_episodes = {"robust", "land"}
     for c in controllers:
         for pattern in patterns:
             for cond in conditions:
@@ -238,8 +238,7 @@ def run_suite(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         report = SUITE_REPORTS[env_id]
         for doc in (Path("README.md"), report):
             refill(doc, display_path(args.out / "summary.md"), summary)
-        if env_id in (SUITE_ENV_ID, "QuadConeLand-v1"):
-            refill(report, display_path(args.out / "targets.md"), targets)
+        refill(report, display_path(args.out / "targets.md"), targets)
     print()
     print(text)
     return 0
