@@ -243,9 +243,9 @@ def evaluate_batched(mode: str | None, policy: Policy, seeds: list[int], trace_s
         ended = live & (terminated | truncated)
         survived[ended] = truncated[ended] & ~terminated[ended]
         fault_times[ended] = info["fault_time"][ended]
-        for j in map(int, np.flatnonzero(ended & info.get("_landing", False))):
+        for j in map(int, np.flatnonzero(ended & info["_landing"]) if "_landing" in info else ()):
             landings[j] = str(info["landing"][j])
-            if info.get("_touchdown", np.zeros(k, bool))[j]:
+            if "_touchdown" in info and info["_touchdown"][j]:
                 touchdowns[j] = {name: float(v[j]) for name, v in info["touchdown"].items()
                                  if not name.startswith("_")}
         done |= ended
