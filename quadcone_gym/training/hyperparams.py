@@ -1,6 +1,8 @@
 """Hyperparameter files to algorithm arguments: rl-zoo3-style YAML entries for stable-baselines3's PPO
 (`load_entry`, `ppo_arguments`, the ``lin_<value>`` schedules, the ``vec_env_wrapper`` and ``callback``
-classes), as ``train/train.py``, ``bench/time_to_policy.py`` and the run records read them.
+classes), as ``train/train.py``, ``bench/time_to_policy.py`` and the run records read them; and for the other
+algorithms of the benchmark (`ALGORITHMS`, `algorithm_arguments`: SAC, TD3, TQC and RecurrentPPO, with
+rl-zoo3's ``noise_type``/``noise_std``), as ``train/benchmark.py`` reads them.
 
 Light to import: yaml, torch and stable-baselines3 are imported by the functions that need them.
 """
@@ -16,18 +18,28 @@ from typing import Any
 from .._cli import yaml_error
 from ..envs import ENV_IDS
 
-__all__ = ["ENV_IDS", "INTEGER_HYPERPARAMS", "NON_PPO_KEYS", "PPO_OWN_ARGUMENTS", "hyperparams_record",
-           "integer_hyperparam", "linear_schedule", "load_entry", "load_hyperparams", "parse_policy_kwargs",
-           "parse_schedules", "policy_class", "ppo_arguments", "read_yaml", "vec_env_wrappers", "yaml_callbacks",
-           "yaml_classes"]
+__all__ = ["ALGORITHMS", "ENV_IDS", "INTEGER_HYPERPARAMS", "NOISE_KEYS", "NON_PPO_KEYS", "OFF_POLICY",
+           "PPO_OWN_ARGUMENTS", "algorithm_arguments", "algorithm_class", "constructor_arguments",
+           "hyperparams_record", "integer_hyperparam", "linear_schedule", "load_entry", "load_hyperparams",
+           "normalize_arguments", "parse_policy_kwargs", "parse_schedules", "policy_class", "ppo_arguments",
+           "read_yaml", "vec_env_wrappers", "yaml_callbacks", "yaml_classes"]
 
 #: Keys of the YAML file that are not PPO constructor arguments.
 NON_PPO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "normalize_kwargs", "env_kwargs",
                 "vec_env_wrapper", "callback")
 #: PPO constructor arguments that train.py sets from its own options, not from the YAML file.
 PPO_OWN_ARGUMENTS = ("self", "policy", "env", "seed", "device", "tensorboard_log", "verbose", "_init_setup_model")
+#: rl-zoo3's names of the algorithms the benchmark trains, and the classes they name.
+ALGORITHMS = {"ppo": "stable_baselines3.PPO", "sac": "stable_baselines3.SAC", "td3": "stable_baselines3.TD3",
+              "tqc": "sb3_contrib.TQC", "ppo_lstm": "sb3_contrib.RecurrentPPO"}
+#: The off-policy ones: a replay buffer, and rl-zoo3's action-noise keys.
+OFF_POLICY = ("sac", "td3", "tqc")
+#: rl-zoo3's keys for an off-policy algorithm's exploration noise (not constructor arguments: rl-zoo3 builds
+#: ``action_noise`` from them, and so does `algorithm_arguments`).
+NOISE_KEYS = ("noise_type", "noise_std")
 #: Integer hyperparameters and their smallest allowed values (stable-baselines3 needs minibatches of 2 or more).
-INTEGER_HYPERPARAMS = {"n_envs": 1, "n_timesteps": 1, "n_steps": 1, "batch_size": 2, "n_epochs": 1}
+INTEGER_HYPERPARAMS = {"n_envs": 1, "n_timesteps": 1, "n_steps": 1, "batch_size": 2, "n_epochs": 1,
+                       "buffer_size": 1, "learning_starts": 0, "gradient_steps": 1, "train_freq": 1}
 
 
 def read_yaml(path: Path) -> Any:
@@ -134,20 +146,89 @@ def integer_hyperparam(hp: dict[str, Any], key: str, default: int) -> int:
     return int(value)
 
 
-def ppo_arguments(hp: dict[str, Any], n_envs: int) -> tuple[dict[str, Any], bool, dict[str, Any]]:
-    """From a YAML entry: PPO's keyword arguments (policy_kwargs and schedules parsed), whether to normalise,
-    and VecNormalize's keyword arguments.
-    ValueError naming the key for a key that PPO does not take, or a value it cannot use."""
-    from stable_baselines3 import PPO
-
-    ppo_kwargs = {k: v for k, v in hp.items() if k not in NON_PPO_KEYS}
-    allowed = set(inspect.signature(PPO.__init__).parameters) - set(PPO_OWN_ARGUMENTS)
-    unknown = sorted(set(ppo_kwargs) - allowed)
+def constructor_arguments(cls: Any, hp: dict[str, Any], extra: tuple[str, ...] = ()) -> dict[str, Any]:
+    """The entries of ``hp`` that are ``cls``'s constructor arguments (all but `NON_PPO_KEYS` and ``extra``),
+    with policy_kwargs and the schedules parsed; ValueError naming a key that ``cls`` does not take."""
+    kwargs = {k: v for k, v in hp.items() if k not in NON_PPO_KEYS + extra}
+    allowed = set(inspect.signature(cls.__init__).parameters) - set(PPO_OWN_ARGUMENTS)
+    unknown = sorted(set(kwargs) - allowed)
     if unknown:
-        raise ValueError(f"unknown hyperparameter {', '.join(map(str, unknown))} (allowed: PPO's "
-                         f"{', '.join(sorted(allowed))}; and {', '.join(NON_PPO_KEYS)})")
-    ppo_kwargs["policy_kwargs"] = parse_policy_kwargs(ppo_kwargs.get("policy_kwargs"))
-    parse_schedules(ppo_kwargs)
+        raise ValueError(f"unknown hyperparameter {', '.join(map(str, unknown))} (allowed: {cls.__name__}'s "
+                         f"{', '.join(sorted(allowed))}; and {', '.join(NON_PPO_KEYS + extra)})")
+    kwargs["policy_kwargs"] = parse_policy_kwargs(kwargs.get("policy_kwargs"))
+    parse_schedules(kwargs)
+    return kwargs
+
+
+def normalize_arguments(hp: dict[str, Any]) -> tuple[bool, dict[str, Any]]:
+    """Whether the entry normalises observations and rewards (VecNormalize), and VecNormalize's arguments:
+    ``normalize`` is a bool, or as in rl-zoo3 VecNormalize's arguments, a mapping or a string such as
+    ``"dict(norm_obs=True, norm_reward=False)"``; ``normalize_kwargs`` adds arguments to a bool."""
+    value = hp.get("normalize", False)
+    norm_kwargs = hp.get("normalize_kwargs") or {}
+    if not isinstance(norm_kwargs, dict):
+        raise ValueError(f"normalize_kwargs must be a mapping, got {norm_kwargs!r}")
+    if isinstance(value, str):
+        try:
+            value = eval(value, {"__builtins__": {}}, {"dict": dict, "True": True, "False": False})  # noqa: S307
+        except Exception as exc:  # a syntax error, an unknown name
+            raise ValueError(f"normalize: cannot evaluate {hp['normalize']!r} ({type(exc).__name__}: {exc})") from None
+    if isinstance(value, dict):
+        return True, {**value, **norm_kwargs}
+    if not isinstance(value, bool):
+        raise ValueError(f"normalize must be true, false, a mapping or a dict(...) string, got {value!r}")
+    return value, dict(norm_kwargs)
+
+
+def algorithm_class(name: str) -> Any:
+    """The class of the algorithm named ``name`` (`ALGORITHMS`, rl-zoo3's names); ValueError for another."""
+    if name not in ALGORITHMS:
+        raise ValueError(f"algorithm must be one of {', '.join(ALGORITHMS)}, got {name!r}")
+    module, _, cls = ALGORITHMS[name].rpartition(".")
+    return getattr(importlib.import_module(module), cls)
+
+
+def algorithm_arguments(name: str, hp: dict[str, Any], n_envs: int,
+                        n_actions: int) -> tuple[dict[str, Any], bool, dict[str, Any]]:
+    """From a YAML entry, as for `ppo_arguments`, for the algorithm ``name`` (`ALGORITHMS`): its keyword
+    arguments, whether to normalise, and VecNormalize's arguments. For an off-policy algorithm rl-zoo3's
+    ``noise_type`` (``normal`` or ``ornstein-uhlenbeck``) and ``noise_std`` become ``action_noise`` over
+    ``n_actions`` actions, as rl-zoo3 builds it."""
+    cls = algorithm_class(name)
+    if name not in OFF_POLICY:
+        return ppo_arguments(hp, n_envs, cls)
+    import numpy as np
+    from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+
+    kwargs = constructor_arguments(cls, hp, NOISE_KEYS)
+    for key in ("buffer_size", "learning_starts", "batch_size", "gradient_steps", "train_freq"):
+        if key in kwargs:
+            kwargs[key] = integer_hyperparam(kwargs, key, 0)
+    noise_type = hp.get("noise_type")
+    if noise_type is not None:
+        std = hp.get("noise_std")
+        if isinstance(std, bool) or not isinstance(std, (int, float)) or not (math.isfinite(std) and std > 0):
+            raise ValueError(f"noise_std must be a number > 0 with noise_type, got {std!r}")
+        noises = {"normal": NormalActionNoise, "ornstein-uhlenbeck": OrnsteinUhlenbeckActionNoise}
+        if noise_type not in noises:
+            raise ValueError(f"noise_type must be one of {', '.join(noises)}, got {noise_type!r}")
+        kwargs["action_noise"] = noises[noise_type](mean=np.zeros(n_actions), sigma=float(std) * np.ones(n_actions))
+    elif "noise_std" in hp:
+        raise ValueError("noise_std needs a noise_type (normal or ornstein-uhlenbeck)")
+    return (kwargs, *normalize_arguments(hp))
+
+
+def ppo_arguments(hp: dict[str, Any], n_envs: int,
+                  cls: Any = None) -> tuple[dict[str, Any], bool, dict[str, Any]]:
+    """From a YAML entry: PPO's keyword arguments (policy_kwargs and schedules parsed), whether to normalise,
+    and VecNormalize's keyword arguments; ``cls`` is another on-policy class of PPO's arguments
+    (RecurrentPPO).
+    ValueError naming the key for a key that PPO does not take, or a value it cannot use."""
+    if cls is None:
+        from stable_baselines3 import PPO
+
+        cls = PPO
+    ppo_kwargs = constructor_arguments(cls, hp)
     ppo_kwargs["n_steps"] = integer_hyperparam(ppo_kwargs, "n_steps", 2048)
     if ppo_kwargs["n_steps"] * n_envs < 2:
         raise ValueError(f"n_steps x n_envs must be >= 2 (a rollout of 2 steps or more), got "
@@ -158,10 +239,7 @@ def ppo_arguments(hp: dict[str, Any], n_envs: int) -> tuple[dict[str, Any], bool
     # The rollout buffer holds n_steps * n_envs samples; keep batch_size a divisor when --n-envs shrinks it.
     if "batch_size" in ppo_kwargs:
         ppo_kwargs["batch_size"] = min(ppo_kwargs["batch_size"], ppo_kwargs["n_steps"] * n_envs)
-    norm_kwargs = hp.get("normalize_kwargs") or {}
-    if not isinstance(norm_kwargs, dict):
-        raise ValueError(f"normalize_kwargs must be a mapping, got {norm_kwargs!r}")
-    return ppo_kwargs, bool(hp.get("normalize", False)), dict(norm_kwargs)
+    return (ppo_kwargs, *normalize_arguments(hp))
 
 
 def yaml_classes(value: Any, key: str, base: type) -> list[tuple[type, dict[str, Any]]]:

@@ -1,0 +1,22 @@
+# Benchmark hyperparameters (train/benchmark.py; rl-zoo3's format: python -m rl_zoo3.train --algo tqc --env QuadCone-v0
+# --gym-packages quadcone_gym --conf-file train/hyperparams/benchmark/tqc_v0_rotor_loss.yml). Task v0_rotor_loss: the env and keywords
+# below, and the task's budget of env steps for every algorithm (n_timesteps). See docs/benchmark_search.md for
+# how the values were chosen, on development seeds only.
+QuadCone-v0:
+  env_kwargs:
+    mode: rotor_loss
+  n_envs: 8
+  n_timesteps: 300000
+  policy: MlpPolicy
+  learning_rate: 3.0e-4
+  buffer_size: 300000
+  learning_starts: 10000
+  batch_size: 256
+  tau: 0.005
+  gamma: 0.99
+  train_freq: 1
+  gradient_steps: 1
+  ent_coef: auto
+  top_quantiles_to_drop_per_net: 2
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  policy_kwargs: "dict(net_arch=[256, 256], n_critics=2, n_quantiles=25)"
