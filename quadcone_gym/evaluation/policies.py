@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from quadcone_gym import artifacts
+from quadcone_gym.lqr import LQRPolicy
 
 __all__ = ["NAMED_POLICIES", "CallablePolicy", "ColumnsPolicy", "OnnxPolicy", "OpenLoopPolicy", "PPOPolicy", "Policy",
            "ScriptedDescentPolicy", "ZeroPolicy", "as_policy", "load_policy", "open_loop_policy", "rowwise_linear",
@@ -243,7 +244,7 @@ scripted_descent_policy = ScriptedDescentPolicy()
 
 #: The controllers `as_policy` and `evaluate` take by name.
 NAMED_POLICIES: dict[str, Policy] = {"open_loop": open_loop_policy, "zero": zero_policy,
-                                     "scripted_descent": scripted_descent_policy}
+                                     "scripted_descent": scripted_descent_policy, "lqr": LQRPolicy()}
 
 
 def load_policy(path: Path | str, normalization: bool = True, env_kwargs: dict[str, Any] | None = None,
@@ -258,7 +259,8 @@ def load_policy(path: Path | str, normalization: bool = True, env_kwargs: dict[s
 
 def as_policy(policy: Any) -> Policy:
     """``policy`` as a `Policy`: itself when it has ``batch``, the named controller for ``"open_loop"``,
-    ``"zero"`` and ``"scripted_descent"``, `CallablePolicy` (batched) for any other callable."""
+    ``"zero"``, ``"scripted_descent"`` and ``"lqr"`` (`quadcone_gym.lqr.LQRPolicy`), `CallablePolicy` (batched) for
+    any other callable."""
     if isinstance(policy, Policy):
         return policy
     if isinstance(policy, str) and policy in NAMED_POLICIES:
