@@ -33,6 +33,10 @@ BOOTSTRAP_SEED = 0
 def load_records(results: Path) -> list[dict[str, Any]]:
     """Every finished cell's record under ``results/cells``, in task, algorithm and seed order."""
     records = [json.loads(p.read_text()) for p in sorted((results / "cells").glob("*/*.json"))]
+    searched = [r["cell"] for r in records if r.get("development_only")]
+    if searched:
+        raise ValueError(f"{results} holds records of the hyperparameter search ({', '.join(searched)}), which "
+                         "never flew the protocol's seeds; keep them apart from the benchmark's")
     order = {name: i for i, name in enumerate(ALGORITHM_NAMES)}
     tasks = {name: i for i, name in enumerate(TASKS)}
     return sorted(records, key=lambda r: (tasks.get(r["task"]["name"], len(tasks)), order.get(r["algorithm"], 99),

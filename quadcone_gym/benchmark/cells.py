@@ -65,7 +65,7 @@ TASKS: dict[str, Task] = {
                     "first step",
         final_rows={"rotor_loss": {}}, suite_kwargs={"observation": "v0"}),
     "v1_hover": Task(
-        name="v1_hover", env_id="QuadCone-v1", env_kwargs={}, budget=1_000_000,
+        name="v1_hover", env_id="QuadCone-v1", env_kwargs={}, budget=500_000,
         description="QuadCone-v1 with its defaults: every fault pattern, at the start or mid-flight, with motor "
                     "lag, sensor noise, model randomisation and gusts",
         final_rows=_v1_rows()),

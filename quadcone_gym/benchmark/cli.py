@@ -68,6 +68,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-report", action="store_true", help="train the cells, leave the aggregate and report")
     p.add_argument("--readme", action="store_true", help="also refill the README's quote of the final tables")
     p.add_argument("--list", action="store_true", help="list the cells and their state, and stop")
+    p.add_argument("--search", action="store_true",
+                   help="the hyperparameter search instead (quadcone_gym.benchmark.search: every candidate of "
+                        "--algorithms on --tasks, development seeds only); with --report, its report only")
+    p.add_argument("--search-records", type=Path, default=Path("docs/benchmark/search"),
+                   help="where the search's records go (committed)")
+    p.add_argument("--search-runs", type=Path, default=Path("runs/search"), help="the search's work files")
+    p.add_argument("--search-doc", type=Path, default=Path("docs/benchmark_search.md"), help="the search's report")
     p.add_argument("--device", default="cpu", help="torch device")
     p.add_argument("--torch-threads", type=_positive, default=1, help="torch.set_num_threads (recorded per cell)")
     return p
@@ -88,6 +95,21 @@ def main(argv: list[str] | None = None) -> int:
         for c in args.conditions:
             if c not in scenarios.CONDITIONS:
                 parser.error(f"--conditions: {c!r} is not one of {', '.join(scenarios.CONDITIONS)}")
+    if args.search:
+        from .search import run_search, write_search_report
+
+        if not args.report:
+            try:
+                run_search(args.search_runs, args.search_records, args.tasks, args.algorithms,
+                           hyperparams_dir=args.hyperparams_dir, budget=args.budget, curve_points=args.curve_points,
+                           curve_episodes=args.curve_episodes, device=args.device, torch_threads=args.torch_threads,
+                           command=" ".join(shlex.quote(a) for a in ["python", "train/benchmark.py", *argv]),
+                           log=lambda m: print(m, flush=True))
+            except ValueError as exc:
+                parser.error(str(exc))
+        write_search_report(args.search_records, args.search_doc)
+        print(f"wrote {args.search_doc}", flush=True)
+        return 0
     if args.list:
         for cell in chosen:
             progress = cell.work_dir(args.runs) / "progress.json"

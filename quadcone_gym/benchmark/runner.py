@@ -156,11 +156,13 @@ def _checkpoint_files(work: Path, name: str) -> list[Path]:
 def run_cell(cell: Cell, results: Path, runs: Path, *, hyperparams_dir: Path = HYPERPARAMS_DIR,
              budget: int | None = None, curve_points: int | None = None, curve_episodes: int | None = None,
              final_episodes: int | None = None, conditions: tuple[str, ...] = SUITE_CONDITIONS,
-             device: str = "cpu", torch_threads: int = 1, command: str = "", log: Any = print) -> str:
+             device: str = "cpu", torch_threads: int = 1, development_only: bool = False, command: str = "",
+             log: Any = print) -> str:
     """Trains ``cell`` (or resumes it), evaluates it and writes its record ``cell.result_path(results)``.
     Returns ``"done"`` when the record existed (nothing is run), else ``"finished"``. ``budget``,
     ``curve_points``, ``curve_episodes`` and ``final_episodes`` override the task's (a short suite; they are
-    recorded)."""
+    recorded). With ``development_only`` (the hyperparameter search) the policy never flies a protocol seed:
+    the record has the learning curve alone."""
     import torch
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -260,7 +262,7 @@ def run_cell(cell: Cell, results: Path, runs: Path, *, hyperparams_dir: Path = H
     callback.due()
     began = time.time()
     vn = model.get_vec_normalize_env()
-    final, suite = evaluate_final(model, vn, task, final_episodes, conditions)
+    final, suite = (None, {}) if development_only else evaluate_final(model, vn, task, final_episodes, conditions)
     artifacts.save(model, work / "model.zip", vn)
     if progress["checkpoint"] is not None:  # model.zip is the final policy; the record marks the cell done
         _remove(_checkpoint_files(work, progress["checkpoint"]))
@@ -279,9 +281,10 @@ def run_cell(cell: Cell, results: Path, runs: Path, *, hyperparams_dir: Path = H
         "hyperparams": hp_record,
         "curve_seeds": [task.curve_seed, n_curve],
         "curve": progress["curve"],
-        "final_seeds": [seeds[0], len(seeds)],
+        "development_only": development_only,
+        "final_seeds": [] if development_only else [seeds[0], len(seeds)],
         "final": final,
-        "success_rate": final["success_rate"],
+        "success_rate": None if final is None else final["success_rate"],
         "suite": suite,
         "wall_time_s": progress["wall_time_s"],
         "evaluation_time_s": round(progress["evaluation_time_s"] + time.time() - began, 2),
@@ -293,8 +296,8 @@ def run_cell(cell: Cell, results: Path, runs: Path, *, hyperparams_dir: Path = H
     }
     out.parent.mkdir(parents=True, exist_ok=True)
     artifacts.atomic_write_json(out, record)
-    log(f"{cell.id}: finished; protocol success {final['success_rate']:.3f}, {record['wall_time_s']:.0f} s of "
-        f"training")
+    figure = ("development seeds only" if final is None else f"protocol success {final['success_rate']:.3f}")
+    log(f"{cell.id}: finished; {figure}, {record['wall_time_s']:.0f} s of training")
     return "finished"
 
 

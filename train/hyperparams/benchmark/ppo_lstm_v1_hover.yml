@@ -5,7 +5,7 @@
 QuadCone-v1:
   env_kwargs: {}
   n_envs: 32
-  n_timesteps: 1000000
+  n_timesteps: 500000
   policy: MlpLstmPolicy
   n_steps: 128
   batch_size: 1024

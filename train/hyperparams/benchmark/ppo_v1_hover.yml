@@ -5,7 +5,7 @@
 QuadCone-v1:
   env_kwargs: {}
   n_envs: 32
-  n_timesteps: 1000000
+  n_timesteps: 500000
   policy: MlpPolicy
   n_steps: 512
   batch_size: 4096

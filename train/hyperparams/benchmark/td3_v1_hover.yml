@@ -5,7 +5,7 @@
 QuadCone-v1:
   env_kwargs: {}
   n_envs: 16
-  n_timesteps: 1000000
+  n_timesteps: 500000
   policy: MlpPolicy
   learning_rate: 1.0e-3
   buffer_size: 300000
