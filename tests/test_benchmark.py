@@ -240,3 +240,58 @@ def test_a_tiny_suite_killed_mid_cell_resumes_and_aggregates_as_rliable_does(tmp
     assert doc.read_text() == text
     assert (results / "aggregate.json").read_text() == aggregate_text
     assert (results / "curves_v0_rotor_loss.png").is_file()
+
+
+# --- the hyperparameter search ------------------------------------------------------------------------------
+
+def test_a_candidate_is_scored_by_its_last_curve_points_alone() -> None:
+    from quadcone_gym.benchmark.search import SCORE_POINTS, chosen, score
+
+    def record(*success: float) -> dict[str, Any]:
+        return {"curve": [{"success_rate": s, "return_mean": 100 * s} for s in success]}
+
+    assert SCORE_POINTS == 3
+    assert score(record(1.0, 0.0, 0.5, 0.5, 0.8)) == pytest.approx((0.6, 60.0))
+    # An early peak does not win over a later plateau; a tie goes to the first listed.
+    assert chosen({"early": record(1.0, 1.0, 0.2, 0.2, 0.2), "late": record(0.0, 0.0, 0.5, 0.5, 0.5)}) == "late"
+    assert chosen({"a": record(0.5, 0.5, 0.5), "b": record(0.5, 0.5, 0.5)}) == "a"
+
+
+def test_a_candidate_file_is_the_committed_one_with_the_candidate_s_values(tmp_path: Path) -> None:
+    import yaml
+
+    from quadcone_gym.benchmark.search import candidate_file
+
+    path = candidate_file("v0_rotor_loss", "sac", "lr_1e-3", tmp_path)
+    entry = yaml.safe_load(path.read_text())["QuadCone-v0"]
+    committed = yaml.safe_load(Cell("v0_rotor_loss", "sac", 0).hyperparams_path().read_text())["QuadCone-v0"]
+    assert entry == {**committed, "learning_rate": 1.0e-3}
+    assert hyperparams_entry(Cell("v0_rotor_loss", "sac", 0), tmp_path)[1]["learning_rate"] == 1.0e-3
+
+
+def test_the_committed_files_hold_the_search_s_choice() -> None:
+    from quadcone_gym.benchmark.search import CANDIDATES, CARRIED_FROM, chosen, search_records
+
+    found = search_records(ROOT / "docs" / "benchmark" / "search")
+    assert "v0_rotor_loss" in found, "the search's records of v0_rotor_loss are committed"
+    for task in TASKS:
+        source = task if task in found else CARRIED_FROM[task]
+        for algorithm, candidates in found[source].items():
+            assert set(candidates) == set(CANDIDATES[algorithm]), (source, algorithm)
+            _, hp = hyperparams_entry(Cell(task, algorithm, 0))
+            best = chosen(candidates)
+            for key, value in CANDIDATES[algorithm][best].items():
+                assert hp[key] == value, f"{task}/{algorithm}: {source}'s search chose {best}"
+
+
+def test_the_readme_quotes_the_committed_aggregate() -> None:
+    from quadcone_gym.benchmark.report import readme_tables
+
+    text = (ROOT / "README.md").read_text()
+    block = re.search(r"<!-- begin docs/benchmark.md -->\n(.*?)<!-- end docs/benchmark.md -->", text, re.S)
+    agg = ROOT / "docs" / "benchmark" / "aggregate.json"
+    if block is None:
+        assert not agg.exists(), "the README quotes docs/benchmark.md's tables once the aggregate is committed"
+        return
+    # python train/benchmark.py --report --readme refills it.
+    assert block.group(1) == readme_tables(json.loads(agg.read_text()))

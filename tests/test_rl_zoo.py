@@ -49,3 +49,37 @@ def test_rl_zoo3_trains_the_yaml_s_env_and_mode(conf: str, env_id: str, mode: st
         assert "quadcone_gym.sb3.Curriculum" in str(config["callback"])
         phase = entry["callback"][0]["quadcone_gym.sb3.Curriculum"]["phases"][0]["env_kwargs"]
         assert f"curriculum: phase 0 from step 0: {phase}" in r.stdout, r.stdout
+
+
+@pytest.mark.parametrize(("algo", "conf", "env_id", "mode"), [
+    ("sac", "sac_v0_rotor_loss.yml", "QuadCone-v0", "rotor_loss"),
+    ("td3", "td3_v1_hover.yml", "QuadCone-v1", "fault_injection"),
+    ("ppo_lstm", "ppo_lstm_v0_rotor_loss.yml", "QuadCone-v0", "rotor_loss"),
+])
+def test_rl_zoo3_trains_a_benchmark_file_on_its_env_and_mode(algo: str, conf: str, env_id: str, mode: str,
+                                                             tmp_path: Path) -> None:
+    # train/benchmark.py's files, in rl-zoo3's format: its normalize string, noise keys and recurrent policy.
+    hp = tmp_path / conf
+    text = (ROOT / "train" / "hyperparams" / "benchmark" / conf).read_text()
+    hp.write_text(re.sub(r"n_envs: \d+", "n_envs: 2", text).replace("learning_starts: 10000", "learning_starts: 256")
+                  .replace("n_steps: 128", "n_steps: 64").replace("batch_size: 1024", "batch_size: 64"))
+    r = subprocess.run(
+        [sys.executable, "-m", "rl_zoo3.train", "--algo", algo, "--env", env_id, "--gym-packages", "quadcone_gym",
+         "--conf-file", str(hp), "-n", "1024", "-f", str(tmp_path / "logs"), "--seed", "0", "--eval-freq", "-1",
+         "--n-eval-envs", "1"],
+        cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-3000:]
+    run = tmp_path / "logs" / algo / f"{env_id}_1"
+    config = dict(yaml.unsafe_load((run / env_id / "config.yml").read_text()))
+    entry = yaml.safe_load(text)[env_id]
+    assert config["env_kwargs"] == entry["env_kwargs"]
+    assert (run / f"{env_id}.zip").is_file()
+    model = __import__("rl_zoo3").ALGOS[algo].load(run / f"{env_id}.zip")
+    assert model.num_timesteps >= 1024
+    import gymnasium as gym
+
+    import quadcone_gym  # noqa: F401  (registers the env ids)
+
+    env = gym.make(env_id, **entry["env_kwargs"])
+    assert env.unwrapped._core.mode == mode
+    assert model.observation_space.shape == env.observation_space.shape

@@ -68,7 +68,12 @@ def render(results: Path, figures: str = "benchmark") -> str:
     machines = sorted({f"{r['machine']['platform']}, {r['machine']['cpu_count']} CPUs, "
                        f"torch threads: {r['machine']['torch_threads']}" for r in records})
     if machines:
-        out += ["Machine: " + "; ".join(machines) + ". One cell ran at a time.", ""]
+        loads = [seg[k] for r in records for seg in r["segments"] for k in ("load_average_start", "load_average")
+                 if k in seg]
+        load = (f" The 1-minute load average at the cells' checkpoints was {min(loads):.1f}-{max(loads):.1f} "
+                "(each segment's is in its record): with a load near 2, two runs shared the two cores."
+                if loads else "")
+        out += ["Machine: " + "; ".join(machines) + "." + load, ""]
     for name, task in agg["tasks"].items():
         out += [f"## {name}", "", f"{TASKS[name].description if name in TASKS else task['env_id']}: "
                 f"`{task['env_id']}` with `{task['env_kwargs']}`, {task['budget']:,} env steps per run.", "",

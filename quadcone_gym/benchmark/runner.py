@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import os
 import platform
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -219,7 +220,7 @@ def run_cell(cell: Cell, results: Path, runs: Path, *, hyperparams_dir: Path = H
         model = cls(policy, env, seed=env_seed, device=device, verbose=0, **kwargs)
     start_steps = int(model.num_timesteps)
     progress["segments"].append({"command": command, "start_timesteps": start_steps, "end_timesteps": start_steps,
-                                 "wall_time_s": 0.0})
+                                 "wall_time_s": 0.0, "load_average_start": round(os.getloadavg()[0], 2)})
     curve_seeds = list(range(task.curve_seed, task.curve_seed + n_curve))
     points = [total * k // points_n for k in range(1, points_n + 1)]
     points = [p for p in points if p > start_steps]
@@ -247,7 +248,8 @@ def run_cell(cell: Cell, results: Path, runs: Path, *, hyperparams_dir: Path = H
         progress["checkpoint"] = name
         progress["num_timesteps"] = steps
         progress["segments"][-1].update(end_timesteps=steps,
-                                        wall_time_s=round(progress["segments"][-1]["wall_time_s"] + trained, 2))
+                                        wall_time_s=round(progress["segments"][-1]["wall_time_s"] + trained, 2),
+                                        load_average=round(os.getloadavg()[0], 2))
         artifacts.atomic_write_json(progress_path, progress)
         if old is not None and old != name:
             _remove(_checkpoint_files(work, old))
@@ -314,4 +316,11 @@ def _versions() -> dict[str, str]:
             continue
     found["quadcone_gym"] = quadcone_gym.__version__
     found["python"] = sys.version.split()[0]
+    try:  # the commit of a source checkout (none for an installed wheel)
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(quadcone_gym.__file__).parent,
+                              capture_output=True, text=True, timeout=10)
+        if head.returncode == 0:
+            found["commit"] = head.stdout.strip()
+    except OSError:
+        pass
     return found

@@ -19,8 +19,8 @@ from .. import artifacts
 from ..training.hyperparams import read_yaml
 from .cells import HYPERPARAMS_DIR, TASKS, Cell
 
-__all__ = ["CANDIDATES", "SCORE_POINTS", "SEARCH_SEED", "candidate_file", "chosen", "run_search", "score",
-           "search_records", "write_search_report"]
+__all__ = ["CANDIDATES", "CARRIED_FROM", "SCORE_POINTS", "SEARCH_SEED", "candidate_file", "chosen", "run_search",
+           "score", "search_records", "write_search_report"]
 
 #: The searched values per algorithm: each candidate's name and the keys it sets over the committed file.
 CANDIDATES: dict[str, dict[str, dict[str, Any]]] = {
@@ -30,6 +30,10 @@ CANDIDATES: dict[str, dict[str, dict[str, Any]]] = {
     "tqc": {"lr_3e-4": {"learning_rate": 3.0e-4}, "lr_1e-3": {"learning_rate": 1.0e-3}},
     "ppo_lstm": {"lr_3e-4": {"learning_rate": 3.0e-4}, "lr_1e-3": {"learning_rate": 1.0e-3}},
 }
+#: Tasks whose files take another task's choice instead of a search of their own: v1's budget is 500k steps
+#: per run, and its search (10 runs, about 95 min on this machine) is left for later; until then its files hold
+#: the searched values v0's search chose.
+CARRIED_FROM = {"v1_hover": "v0_rotor_loss"}
 #: The search's training seed (sub-envs 2000..2063: clear of the protocol's seeds and of the benchmark's).
 SEARCH_SEED = 2000
 SCORE_POINTS = 3
@@ -112,7 +116,12 @@ def write_search_report(records: Path, doc: Path) -> str:
            f"on its learning curve alone, on development reset seeds: the mean success of its last {SCORE_POINTS} "
            "curve points, then their mean return. The policy never flies a protocol seed. The chosen candidate is "
            "the committed file's. Command: `python train/benchmark.py --search --tasks TASK`.", ""]
-    for task, algorithms in search_records(records).items():
+    found = search_records(records)
+    for task, source in CARRIED_FROM.items():
+        if task not in found and source in found:
+            out += [f"**{task}** has no search of its own: its files hold the values {source}'s search chose "
+                    "(below), over the same starting settings.", ""]
+    for task, algorithms in found.items():
         t = TASKS[task]
         first = next(iter(next(iter(algorithms.values())).values()))
         first_seed, n_seeds = first["curve_seeds"]
