@@ -295,3 +295,18 @@ def test_the_readme_quotes_the_committed_aggregate() -> None:
         return
     # python train/benchmark.py --report --readme refills it.
     assert block.group(1) == readme_tables(json.loads(agg.read_text()))
+
+
+def test_a_cell_another_live_run_holds_is_left_to_it_and_a_dead_run_s_is_taken_over(tmp_path: Path) -> None:
+    from quadcone_gym.benchmark.runner import LOCK, _lock, run_cell
+
+    cell = Cell("v0_rotor_loss", "ppo", 0)
+    work = cell.work_dir(tmp_path / "runs")
+    work.mkdir(parents=True)
+    (work / LOCK).write_text(str(os.getpid()))  # a live owner
+    assert run_cell(cell, tmp_path / "results", tmp_path / "runs") == "busy"
+    assert not _lock(work)
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    (work / LOCK).write_text(dead.stdout.strip())  # an owner that has exited
+    assert _lock(work)
+    assert (work / LOCK).read_text() == str(os.getpid())

@@ -134,6 +134,8 @@ def main(argv: list[str] | None = None) -> int:
                 parser.error(f"{cell.id}: {exc}")
             if state == "done":
                 print(f"{cell.id}: done before; skipped", flush=True)
+            elif state == "busy":
+                print(f"{cell.id}: another run is training it; skipped", flush=True)
     if args.no_report:
         return 0
     from .aggregate import CURVE_REPS, REPS, load_records, write_aggregate

@@ -45,6 +45,7 @@ __all__ = ["SUITE_CONDITIONS", "SB3Policy", "curve_callback", "evaluate_final", 
 #: The robustness suite's columns every final policy flies (EVALUATION.md, "Robustness rows").
 SUITE_CONDITIONS = ("defaults", "all", "all_x1.5")
 PROGRESS = "progress.json"
+LOCK = ".lock"
 
 
 class SB3Policy:
@@ -163,15 +164,57 @@ def run_cell(cell: Cell, results: Path, runs: Path, *, hyperparams_dir: Path = H
     Returns ``"done"`` when the record existed (nothing is run), else ``"finished"``. ``budget``,
     ``curve_points``, ``curve_episodes`` and ``final_episodes`` override the task's (a short suite; they are
     recorded). With ``development_only`` (the hyperparameter search) the policy never flies a protocol seed:
-    the record has the learning curve alone."""
-    import torch
-    from stable_baselines3.common.vec_env import VecNormalize
-
-    from ..training.ppo import make_vec_env
+    the record has the learning curve alone. Returns ``"busy"`` when another live process is training the
+    cell (its ``.lock``): several runs of the same command share the cells, one per core.
+    """
 
     out = cell.result_path(results)
     if out.is_file():
         return "done"
+    work = cell.work_dir(runs)
+    work.mkdir(parents=True, exist_ok=True)
+    if not _lock(work):
+        return "busy"
+    try:
+        return _train(cell, out, work, hyperparams_dir=hyperparams_dir, budget=budget, curve_points=curve_points,
+                      curve_episodes=curve_episodes, final_episodes=final_episodes, conditions=conditions,
+                      device=device, torch_threads=torch_threads, development_only=development_only,
+                      command=command, log=log)
+    finally:
+        (work / LOCK).unlink(missing_ok=True)
+
+
+def _lock(work: Path) -> bool:
+    """Takes the cell's lock (``.lock``, the owner's pid): False while another live process holds it, so that
+    several runs of the benchmark (one per core) share the cells; a dead owner's lock is taken over."""
+    path = work / LOCK
+    for _ in range(2):
+        try:
+            fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            try:
+                owner = int(path.read_text() or "0")
+                os.kill(owner, 0)
+                return False  # alive
+            except ProcessLookupError:
+                path.unlink(missing_ok=True)  # its owner was killed: resume the cell here
+                continue
+            except (ValueError, OSError):
+                return False  # being written, or not ours to signal
+        with os.fdopen(fd, "w") as f:
+            f.write(str(os.getpid()))
+        return True
+    return False
+
+
+def _train(cell: Cell, out: Path, work: Path, *, hyperparams_dir: Path, budget: int | None,
+           curve_points: int | None, curve_episodes: int | None, final_episodes: int | None,
+           conditions: tuple[str, ...], device: str, torch_threads: int, development_only: bool, command: str,
+           log: Any) -> str:
+    import torch
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from ..training.ppo import make_vec_env
     from .cells import TASKS
 
     task = TASKS[cell.task]
@@ -185,8 +228,6 @@ def run_cell(cell: Cell, results: Path, runs: Path, *, hyperparams_dir: Path = H
     kwargs, normalize, norm_kwargs = algorithm_arguments(cell.algorithm, hp, n_envs, 8)
     gamma = float(kwargs.get("gamma", 0.99))
     torch.set_num_threads(torch_threads)
-    work = cell.work_dir(runs)
-    work.mkdir(parents=True, exist_ok=True)
     progress_path = work / PROGRESS
     hp_record = hyperparams_record(hp)
     progress: dict[str, Any]

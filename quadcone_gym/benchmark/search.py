@@ -76,8 +76,8 @@ def run_search(root: Path, records: Path, tasks: tuple[str, ...], algorithms: tu
                 log(f"search {cell.id} {name}")
                 state = run_cell(cell, records / task / algorithm / name, runs, hyperparams_dir=hp_dir,
                                  development_only=True, log=log, **run_kwargs)
-                if state == "done":
-                    log(f"search {cell.id} {name}: done before; skipped")
+                if state != "finished":
+                    log(f"search {cell.id} {name}: {'done before' if state == 'done' else 'busy elsewhere'}; skipped")
 
 
 def score(record: dict[str, Any]) -> tuple[float, float]:
