@@ -19,8 +19,8 @@ from .. import artifacts
 from ..training.hyperparams import read_yaml
 from .cells import HYPERPARAMS_DIR, TASKS, Cell
 
-__all__ = ["CANDIDATES", "CARRIED_FROM", "SCORE_POINTS", "SEARCH_SEED", "candidate_file", "chosen", "run_search",
-           "score", "search_records", "write_search_report"]
+__all__ = ["CANDIDATES", "CARRIED_FROM", "SCORE_POINTS", "SEARCH_SEED", "candidate_file", "chosen", "choice",
+           "run_search", "score", "search_records", "write_search_report"]
 
 #: The searched values per algorithm: each candidate's name and the keys it sets over the committed file.
 CANDIDATES: dict[str, dict[str, dict[str, Any]]] = {
@@ -30,9 +30,9 @@ CANDIDATES: dict[str, dict[str, dict[str, Any]]] = {
     "tqc": {"lr_3e-4": {"learning_rate": 3.0e-4}, "lr_1e-3": {"learning_rate": 1.0e-3}},
     "ppo_lstm": {"lr_3e-4": {"learning_rate": 3.0e-4}, "lr_1e-3": {"learning_rate": 1.0e-3}},
 }
-#: Tasks whose files take another task's choice instead of a search of their own: v1's budget is 500k steps
-#: per run, and its search (10 runs, about 95 min on this machine) is left for later; until then its files hold
-#: the searched values v0's search chose.
+#: Where an algorithm has no search of its own on a task, the task whose choice its file takes: on v1 the
+#: searches of the slow off-policy algorithms (SAC and TQC, about 20 and 40 min per candidate on this machine)
+#: are left for later, and their files hold the values v0's search chose.
 CARRIED_FROM = {"v1_hover": "v0_rotor_loss"}
 #: The search's training seed (sub-envs 2000..2063: clear of the protocol's seeds and of the benchmark's).
 SEARCH_SEED = 2000
@@ -104,6 +104,15 @@ def chosen(candidates: dict[str, dict[str, Any]]) -> str:
     return max(candidates, key=lambda n: score(candidates[n]))
 
 
+def choice(found: dict[str, dict[str, dict[str, dict[str, Any]]]], task: str, algorithm: str) -> str | None:
+    """The candidate the file of ``algorithm`` on ``task`` holds: its own search's choice, else that of the task
+    it is carried from (`CARRIED_FROM`); None before either has run."""
+    for source in (task, CARRIED_FROM.get(task)):
+        if source is not None and algorithm in found.get(source, {}):
+            return chosen(found[source][algorithm])
+    return None
+
+
 def write_search_report(records: Path, doc: Path) -> str:
     """Writes ``doc`` from the search's records and returns it."""
     out = ["# Benchmark: the hyperparameter search", "",
@@ -118,9 +127,10 @@ def write_search_report(records: Path, doc: Path) -> str:
            "the committed file's. Command: `python train/benchmark.py --search --tasks TASK`.", ""]
     found = search_records(records)
     for task, source in CARRIED_FROM.items():
-        if task not in found and source in found:
-            out += [f"**{task}** has no search of its own: its files hold the values {source}'s search chose "
-                    "(below), over the same starting settings.", ""]
+        carried = [a for a in found.get(source, {}) if a not in found.get(task, {})]
+        if carried:
+            out += [f"On **{task}**, {', '.join(carried)} have no search of their own: their files hold the values "
+                    f"{source}'s search chose for them (below).", ""]
     for task, algorithms in found.items():
         t = TASKS[task]
         first = next(iter(next(iter(algorithms.values())).values()))
