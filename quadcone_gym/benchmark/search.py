@@ -31,8 +31,8 @@ CANDIDATES: dict[str, dict[str, dict[str, Any]]] = {
     "ppo_lstm": {"lr_3e-4": {"learning_rate": 3.0e-4}, "lr_1e-3": {"learning_rate": 1.0e-3}},
 }
 #: Where an algorithm has no search of its own on a task, the task whose choice its file takes: on v1 the
-#: searches of the slow off-policy algorithms (SAC and TQC, about 20 and 40 min per candidate on this machine)
-#: are left for later, and their files hold the values v0's search chose.
+#: searches of SAC and TQC (about 20 and 40 min per candidate on this machine) are left for later, and their
+#: files hold the values v0's search chose.
 CARRIED_FROM = {"v1_hover": "v0_rotor_loss"}
 #: The search's training seed (sub-envs 2000..2063: clear of the protocol's seeds and of the benchmark's).
 SEARCH_SEED = 2000
@@ -113,6 +113,12 @@ def choice(found: dict[str, dict[str, dict[str, dict[str, Any]]]], task: str, al
     return None
 
 
+def _load(record: dict[str, Any]) -> str:
+    """The range of the 1-minute load average at a record's checkpoints ("-" where it was not recorded)."""
+    loads = [seg[k] for seg in record["segments"] for k in ("load_average_start", "load_average") if k in seg]
+    return f"{min(loads):.1f}-{max(loads):.1f}" if loads else "-"
+
+
 def write_search_report(records: Path, doc: Path) -> str:
     """Writes ``doc`` from the search's records and returns it."""
     out = ["# Benchmark: the hyperparameter search", "",
@@ -124,7 +130,9 @@ def write_search_report(records: Path, doc: Path) -> str:
            f"one training seed ({SEARCH_SEED}, none of the benchmark's) and the task's budget. A candidate is scored "
            f"on its learning curve alone, on development reset seeds: the mean success of its last {SCORE_POINTS} "
            "curve points, then their mean return. The policy never flies a protocol seed. The chosen candidate is "
-           "the committed file's. Command: `python train/benchmark.py --search --tasks TASK`.", ""]
+           "the committed file's. Wall times are of the training alone; the load is the 1-minute load average at "
+           "the candidate's checkpoints (near 2: two runs shared the two cores). Command: `python "
+           "train/benchmark.py --search --tasks TASK --algorithms ALGOS`.", ""]
     found = search_records(records)
     for task, source in CARRIED_FROM.items():
         carried = [a for a in found.get(source, {}) if a not in found.get(task, {})]
@@ -138,14 +146,15 @@ def write_search_report(records: Path, doc: Path) -> str:
         out += [f"## {task}", "", f"`{t.env_id}` with `{t.env_kwargs}`, {first['budget']:,} env steps per run; curve: "
                 f"{n_seeds} development seeds from {first_seed} at {len(first['curve'])} points.", "",
                 "| algorithm | candidate | values | development success per curve point | score | wall time (s) | "
-                "chosen |", "|---|---|---|---|---|---|---|"]
+                "load | chosen |", "|---|---|---|---|---|---|---|---|"]
         for algorithm, candidates in algorithms.items():
             best = chosen(candidates)
             for name, r in candidates.items():
                 curve = " ".join(f"{p['success_rate']:.2f}" for p in r["curve"])
                 s, ret = score(r)
                 out.append(f"| {algorithm} | {name} | `{CANDIDATES[algorithm][name]}` | {curve} | {s:.3f} "
-                           f"(return {ret:.0f}) | {r['wall_time_s']:.0f} | {'yes' if name == best else ''} |")
+                           f"(return {ret:.0f}) | {r['wall_time_s']:.0f} | {_load(r)} | "
+                           f"{'yes' if name == best else ''} |")
         out.append("")
     text = "\n".join(out).rstrip("\n") + "\n"
     artifacts.atomic_write_text(doc, text)
