@@ -270,18 +270,19 @@ def test_a_candidate_file_is_the_committed_one_with_the_candidate_s_values(tmp_p
 
 
 def test_the_committed_files_hold_the_search_s_choice() -> None:
-    from quadcone_gym.benchmark.search import CANDIDATES, CARRIED_FROM, chosen, search_records
+    from quadcone_gym.benchmark.search import CANDIDATES, choice, search_records
 
     found = search_records(ROOT / "docs" / "benchmark" / "search")
-    assert "v0_rotor_loss" in found, "the search's records of v0_rotor_loss are committed"
-    for task in TASKS:
-        source = task if task in found else CARRIED_FROM[task]
-        for algorithm, candidates in found[source].items():
-            assert set(candidates) == set(CANDIDATES[algorithm]), (source, algorithm)
-            _, hp = hyperparams_entry(Cell(task, algorithm, 0))
-            best = chosen(candidates)
-            for key, value in CANDIDATES[algorithm][best].items():
-                assert hp[key] == value, f"{task}/{algorithm}: {source}'s search chose {best}"
+    assert set(found.get("v0_rotor_loss", {})) == set(CANDIDATES), "v0's search covers every algorithm"
+    for task, algorithms in found.items():
+        for algorithm, candidates in algorithms.items():
+            assert set(candidates) == set(CANDIDATES[algorithm]), (task, algorithm)
+    for cell in cells(seeds=(0,)):
+        best = choice(found, cell.task, cell.algorithm)
+        assert best is not None, cell.id
+        _, hp = hyperparams_entry(cell)
+        for key, value in CANDIDATES[cell.algorithm][best].items():
+            assert hp[key] == value, f"{cell.id}: the search chose {best}"
 
 
 def test_the_readme_quotes_the_committed_aggregate() -> None:
