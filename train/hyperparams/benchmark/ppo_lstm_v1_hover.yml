@@ -11,7 +11,7 @@ QuadCone-v1:
   batch_size: 1024
   gamma: 0.99
   gae_lambda: 0.95
-  learning_rate: 1.0e-3
+  learning_rate: 3.0e-4
   ent_coef: 0.0
   clip_range: 0.2
   n_epochs: 10
