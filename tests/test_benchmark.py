@@ -289,13 +289,14 @@ def test_the_readme_quotes_the_committed_aggregate() -> None:
     from quadcone_gym.benchmark.report import readme_tables
 
     text = (ROOT / "README.md").read_text()
-    block = re.search(r"<!-- begin docs/benchmark.md -->\n(.*?)<!-- end docs/benchmark.md -->", text, re.S)
+    block = re.search(r"<!-- begin docs/benchmark/summary.md -->\n(.*?)<!-- end docs/benchmark/summary.md -->", text,
+                      re.S)
     agg = ROOT / "docs" / "benchmark" / "aggregate.json"
-    if block is None:
-        assert not agg.exists(), "the README quotes docs/benchmark.md's tables once the aggregate is committed"
-        return
-    # python train/benchmark.py --report --readme refills it.
-    assert block.group(1) == readme_tables(json.loads(agg.read_text()))
+    assert block is not None and agg.is_file(), "the README quotes docs/benchmark/summary.md"
+    # python train/benchmark.py --report --readme writes the summary and refills the README's copy.
+    summary = (ROOT / "docs" / "benchmark" / "summary.md").read_text()
+    assert summary == readme_tables(json.loads(agg.read_text()))
+    assert block.group(1) == summary
 
 
 def test_a_cell_another_live_run_holds_is_left_to_it_and_a_dead_run_s_is_taken_over(tmp_path: Path) -> None:

@@ -7,6 +7,7 @@ import shlex
 import sys
 from pathlib import Path
 
+from .. import artifacts
 from .._cli import ArgumentParser
 from .cells import ALGORITHM_NAMES, HYPERPARAMS_DIR, SEEDS, TASKS, cells, parse_seeds, select
 
@@ -66,7 +67,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--curve-reps", type=_positive, default=None, help="bootstrap replications of the curve bands")
     p.add_argument("--report", action="store_true", help="train nothing: aggregate the records and write the report")
     p.add_argument("--no-report", action="store_true", help="train the cells, leave the aggregate and report")
-    p.add_argument("--readme", action="store_true", help="also refill the README's quote of the final tables")
+    p.add_argument("--readme", action="store_true",
+                   help="also refill the README's quote of the final tables (<results>/summary.md)")
     p.add_argument("--list", action="store_true", help="list the cells and their state, and stop")
     p.add_argument("--search", action="store_true",
                    help="the hyperparameter search instead (quadcone_gym.benchmark.search: every candidate of "
@@ -149,9 +151,11 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         parser.error(str(exc))
     write_report(args.results, args.doc)
-    print(f"wrote {args.results / 'aggregate.json'} and {args.doc}", flush=True)
+    summary = args.results / "summary.md"
+    artifacts.atomic_write_text(summary, readme_tables(agg))
+    print(f"wrote {args.results / 'aggregate.json'}, {summary} and {args.doc}", flush=True)
     if args.readme:
-        from ..evaluation.report import refill
+        from ..evaluation.report import display_path, refill
 
-        refill(ROOT / "README.md", args.doc.as_posix(), readme_tables(agg))
+        refill(ROOT / "README.md", display_path(summary), summary.read_text())
     return 0
