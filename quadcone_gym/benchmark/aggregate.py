@@ -67,12 +67,14 @@ def aggregate(records: list[dict[str, Any]], reps: int = REPS, curve_reps: int =
     wall times. ValueError when the records of a task disagree on its budget (they are not one protocol)."""
     tasks: dict[str, Any] = {}
     groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    budgets: dict[str, set[int]] = {}
     for r in records:
         groups.setdefault((r["task"]["name"], r["algorithm"]), []).append(r)
+        budgets.setdefault(r["task"]["name"], set()).add(r["budget"])
+    for task, found in budgets.items():
+        if len(found) > 1:
+            raise ValueError(f"the records of task {task} have budgets {sorted(found)}: one budget per task")
     for (task, algorithm), rs in groups.items():
-        budgets = {r["budget"] for r in records if r["task"]["name"] == task}
-        if len(budgets) > 1:
-            raise ValueError(f"the records of task {task} have budgets {sorted(budgets)}: one budget per task")
         entry = tasks.setdefault(task, {"env_id": rs[0]["task"]["env_id"], "env_kwargs": rs[0]["task"]["env_kwargs"],
                                         "budget": rs[0]["budget"], "algorithms": {}})
         points = min(len(r["curve"]) for r in rs)

@@ -141,7 +141,7 @@ def plot_curves(results: Path, out_dir: Path) -> list[Path]:
 
 def write_report(results: Path, doc: Path, plots: bool = True) -> None:
     """Writes ``doc`` (`render`) and, with ``plots``, the curves under ``results``."""
-    figures = Path(*Path(results).parts[len(doc.parent.parts):]) if results.is_relative_to(doc.parent) else results
+    figures = results.relative_to(doc.parent) if results.is_relative_to(doc.parent) else results
     artifacts.atomic_write_text(doc, render(results, figures.as_posix()))
     if plots:
         plot_curves(results, results)

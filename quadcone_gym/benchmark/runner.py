@@ -27,6 +27,7 @@ import numpy as np
 import quadcone_gym
 
 from .. import artifacts
+from ..evaluation.policies import SB3Policy
 from ..evaluation.report import display_path
 from ..protocol import protocol_seeds, segment_seed
 from ..training.hyperparams import (
@@ -40,32 +41,13 @@ from ..training.hyperparams import (
 )
 from .cells import HYPERPARAMS_DIR, Cell, Task, hyperparams_entry
 
-__all__ = ["SUITE_CONDITIONS", "SB3Policy", "curve_callback", "evaluate_final", "run_cell", "update_to_data"]
+__all__ = ["SUITE_CONDITIONS", "curve_callback", "evaluate_final", "final_seeds", "run_cell",
+           "update_to_data"]
 
 #: The robustness suite's columns every final policy flies (EVALUATION.md, "Robustness rows").
 SUITE_CONDITIONS = ("defaults", "all", "all_x1.5")
 PROGRESS = "progress.json"
 LOCK = ".lock"
-
-
-class SB3Policy:
-    """Any stable-baselines3 model (PPO, SAC, TD3, TQC, RecurrentPPO) with its statistics as an evaluation
-    `quadcone_gym.evaluation.Policy`: the deterministic ``predict`` on normalised observations. A recurrent
-    policy's state is kept per sub-env from the first call on, so one instance flies one batch of episodes
-    (`quadcone_gym.evaluation.evaluate` steps every sub-env until the last episode ends)."""
-
-    def __init__(self, model: Any, vecnormalize: Any) -> None:
-        self.model = model
-        self.vecnormalize = vecnormalize
-        self.state: Any = None
-        self.first = True
-
-    def batch(self, obs: Any, envs: Any) -> Any:
-        x = self.vecnormalize.normalize_obs(obs) if self.vecnormalize is not None else obs
-        action, self.state = self.model.predict(x, state=self.state, episode_start=np.full(len(obs), self.first),
-                                                deterministic=True)
-        self.first = False
-        return action
 
 
 def _row_summary(summary: dict[str, float]) -> dict[str, float]:
@@ -84,14 +66,18 @@ def _mean_of(rows: dict[str, dict[str, float]]) -> dict[str, float]:
             for k in ("success_rate", "return_mean", "pos_rms_mean", "max_tilt_mean")}
 
 
-def evaluate_final(model: Any, vecnormalize: Any, task: Task, episodes: int | None = None,
+def final_seeds(episodes: int | None = None) -> list[int]:
+    """The protocol seeds a final policy flies: the first ``episodes`` of them, default all 100."""
+    return protocol_seeds(episodes) if episodes is not None else protocol_seeds()
+
+
+def evaluate_final(model: Any, vecnormalize: Any, task: Task, seeds: list[int],
                    conditions: tuple[str, ...] = SUITE_CONDITIONS) -> tuple[dict[str, Any], dict[str, Any]]:
-    """The final policy by the protocol: each of the task's rows on the protocol seeds (the first
-    ``episodes`` of them, default all 100) and their mean; and each suite condition of ``conditions`` on
-    ``QuadCone-v1``, every fault pattern (a row reused where the task's row is the same episodes)."""
+    """The final policy by the protocol: each of the task's rows on ``seeds`` (`final_seeds`) and their mean;
+    and each suite condition of ``conditions`` on ``QuadCone-v1``, every fault pattern (a row reused where
+    the task's row is the same episodes)."""
     from .. import scenarios
 
-    seeds = protocol_seeds(episodes) if episodes is not None else protocol_seeds()
     rows = {name: _evaluate(model, vecnormalize, task.env_id, seeds, {**task.env_kwargs, **kw})
             for name, kw in task.final_rows.items()}
     final = {"rows": rows, **_mean_of(rows)}
@@ -142,12 +128,6 @@ def curve_callback(points: list[int], on_point: Any) -> Any:
             return True
 
     return CurveCallback(points, on_point)
-
-
-def _remove(paths: list[Path]) -> None:
-    for p in paths:
-        if p.exists():
-            p.unlink()
 
 
 def _checkpoint_files(work: Path, name: str) -> list[Path]:
@@ -293,7 +273,8 @@ def _train(cell: Cell, out: Path, work: Path, *, hyperparams_dir: Path, budget: 
                                         load_average=round(os.getloadavg()[0], 2))
         artifacts.atomic_write_json(progress_path, progress)
         if old is not None and old != name:
-            _remove(_checkpoint_files(work, old))
+            for p in _checkpoint_files(work, old):
+                p.unlink(missing_ok=True)
         clock["start"] = time.time()
         log(f"{cell.id}: {steps} steps, development success {row['success_rate']:.2f}, "
             f"return {row['return_mean']:.1f} ({progress['wall_time_s']:.0f} s of training)")
@@ -305,11 +286,12 @@ def _train(cell: Cell, out: Path, work: Path, *, hyperparams_dir: Path, budget: 
     callback.due()
     began = time.time()
     vn = model.get_vec_normalize_env()
-    final, suite = (None, {}) if development_only else evaluate_final(model, vn, task, final_episodes, conditions)
+    seeds = final_seeds(final_episodes)
+    final, suite = (None, {}) if development_only else evaluate_final(model, vn, task, seeds, conditions)
     artifacts.save(model, work / "model.zip", vn)
     if progress["checkpoint"] is not None:  # model.zip is the final policy; the record marks the cell done
-        _remove(_checkpoint_files(work, progress["checkpoint"]))
-    seeds = protocol_seeds(final_episodes) if final_episodes is not None else protocol_seeds()
+        for p in _checkpoint_files(work, progress["checkpoint"]):
+            p.unlink(missing_ok=True)
     record = {
         "cell": cell.id,
         "algorithm": cell.algorithm,

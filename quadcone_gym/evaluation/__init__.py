@@ -14,7 +14,8 @@ Evaluate a policy::
 one native vector env, and returns an `Evaluation`: the per-episode `Episode` records and their aggregates
 (`summarize`). A policy is anything with ``batch(obs (K, n), envs) -> actions (K, 8)`` (the `Policy`
 protocol), a plain callable obs -> action, or a policy file; the adapters (`policies`): `PPOPolicy` (a
-stable-baselines3 model with its statistics), `OnnxPolicy` (a ``train/export.py`` file), `OpenLoopPolicy`,
+saved stable-baselines3 PPO model with its statistics), `SB3Policy` (any stable-baselines3 or sb3-contrib
+model in memory), `OnnxPolicy` (a ``train/export.py`` file), `OpenLoopPolicy`,
 `ZeroPolicy`, `CallablePolicy`.
 
 The protocol's seeds and success rule are `quadcone_gym.protocol`'s (each once), handed on here. The modules:
@@ -46,6 +47,7 @@ from .policies import (
     OpenLoopPolicy,
     Policy,
     PPOPolicy,
+    SB3Policy,
     ZeroPolicy,
     as_policy,
     load_policy,
@@ -82,6 +84,7 @@ __all__ = [
     "OpenLoopPolicy",
     "PPOPolicy",
     "Policy",
+    "SB3Policy",
     "Trace",
     "ZeroPolicy",
     "as_policy",

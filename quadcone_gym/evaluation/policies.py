@@ -5,7 +5,8 @@ A policy maps a batch of observations, shape ``(K, n)`` (one row per episode), t
 sub-envs fly the episodes (most policies ignore it; the open-loop inputs read the rotor state from it). The
 one-env loop (`quadcone_gym.evaluation.runner.run_episode`) calls ``policy(obs, env)`` on one observation.
 
-Adapters: `PPOPolicy` (a saved stable-baselines3 model with its observation statistics), `OnnxPolicy` (a file
+Adapters: `PPOPolicy` (a saved stable-baselines3 PPO model with its observation statistics), `SB3Policy` (any
+stable-baselines3 or sb3-contrib model in memory, recurrent ones too), `OnnxPolicy` (a file
 written by ``train/export.py``), `OpenLoopPolicy` (the paper's inputs), `ZeroPolicy`, and `CallablePolicy` (any
 function obs -> action, on a batch or on one observation); `as_policy` picks one for a value. torch,
 stable-baselines3 and onnxruntime are imported by the adapter that needs them, when it is made.
@@ -26,8 +27,8 @@ from quadcone_gym import artifacts
 from quadcone_gym.lqr import LQRPolicy
 
 __all__ = ["NAMED_POLICIES", "CallablePolicy", "ColumnsPolicy", "OnnxPolicy", "OpenLoopPolicy", "PPOPolicy", "Policy",
-           "ScriptedDescentPolicy", "ZeroPolicy", "as_policy", "load_policy", "open_loop_policy", "rowwise_linear",
-           "scripted_descent_policy", "vecnormalize_path", "zero_policy"]
+           "SB3Policy", "ScriptedDescentPolicy", "ZeroPolicy", "as_policy", "load_policy", "open_loop_policy",
+           "rowwise_linear", "scripted_descent_policy", "vecnormalize_path", "zero_policy"]
 
 
 @runtime_checkable
@@ -115,6 +116,26 @@ class PPOPolicy:
 
     def batch(self, obs: NDArray[np.float32], envs: Any) -> NDArray[np.float32]:
         return self.actions(obs)
+
+
+class SB3Policy:
+    """Any stable-baselines3 model (PPO, SAC, TD3, TQC, RecurrentPPO) with its statistics as an evaluation
+    `Policy`: the deterministic ``predict`` on normalised observations. A recurrent
+    policy's state is kept per sub-env from the first call on, so one instance flies one batch of episodes
+    (the runner steps every sub-env until the last episode ends)."""
+
+    def __init__(self, model: Any, vecnormalize: Any) -> None:
+        self.model = model
+        self.vecnormalize = vecnormalize
+        self.state: Any = None
+        self.first = True
+
+    def batch(self, obs: NDArray[np.float32], envs: Any) -> NDArray[np.float32]:
+        x = self.vecnormalize.normalize_obs(obs) if self.vecnormalize is not None else obs
+        action, self.state = self.model.predict(x, state=self.state, episode_start=np.full(len(obs), self.first),
+                                                deterministic=True)
+        self.first = False
+        return action
 
 
 class OnnxPolicy:
