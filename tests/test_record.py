@@ -60,6 +60,18 @@ def test_mid_flight_fault_shows_in_the_frames() -> None:
 
 
 @pytest.mark.parametrize("suffix", [".gif", ".mp4"])
+@pytest.mark.parametrize(("n", "fps"), [(10, 10), (9, 7), (26, 25), (1, 25)])
+def test_write_keeps_every_frame(tmp_path: Path, suffix: str, n: int, fps: int) -> None:
+    frames = [np.full((32, 32, 3), 5 + 9 * k, np.uint8) for k in range(n)]
+    out = tmp_path / f"frames{suffix}"
+    record.write(frames, out, fps)
+    read = iio.imread(out, index=None)
+    assert len(read) == n
+    # each frame in its place (the MP4's lossy coding within a few levels)
+    np.testing.assert_allclose(read[..., :3].reshape(n, -1).mean(axis=1), [5 + 9 * k for k in range(n)], atol=3)
+
+
+@pytest.mark.parametrize("suffix", [".gif", ".mp4"])
 @pytest.mark.slow
 def test_cli_writes_a_readable_video(tmp_path: Path, suffix: str) -> None:
     out = tmp_path / f"episode{suffix}"

@@ -81,10 +81,13 @@ def record(env: gym.Env[Any, Any], policy: Any, seed: int, fps: int, title: str,
 
 
 def write(frames: list[NDArray[np.uint8]], out: Path, fps: int) -> None:
-    """Writes the frames with moviepy, into a temporary file first, then renamed over ``out``."""
+    """Writes the frames with moviepy, into a temporary file first, then renamed over ``out``: one frame of the
+    file per frame given."""
     from moviepy import ImageSequenceClip  # moviepy >= 2, the video extra's floor
     tmp = out.with_name(f".{out.stem}.{os.getpid()}.tmp{out.suffix}")
-    clip = ImageSequenceClip(frames, fps=fps)
+    # moviepy sums len(frames) durations of 1/fps and writes int(duration * fps) frames: the rounding of that
+    # sum (10 x 0.1 = 0.9999999999999999) drops the last frame. Half a frame more holds the count at len(frames).
+    clip = ImageSequenceClip(frames, fps=fps).with_duration((len(frames) + 0.5) / fps)
     try:
         if out.suffix == ".gif":
             clip.write_gif(str(tmp), fps=fps, logger=None)
