@@ -30,9 +30,8 @@ CANDIDATES: dict[str, dict[str, dict[str, Any]]] = {
     "tqc": {"lr_3e-4": {"learning_rate": 3.0e-4}, "lr_1e-3": {"learning_rate": 1.0e-3}},
     "ppo_lstm": {"lr_3e-4": {"learning_rate": 3.0e-4}, "lr_1e-3": {"learning_rate": 1.0e-3}},
 }
-#: Where an algorithm has no search of its own on a task, the task whose choice its file takes: on v1 the
-#: searches of SAC and TQC (about 20 and 40 min per candidate on this machine) are left for later, and their
-#: files hold the values v0's search chose.
+#: Where an algorithm has no search of its own on a task, the task whose choice its file takes (the values
+#: that task's search chose for it).
 CARRIED_FROM = {"v1_hover": "v0_rotor_loss"}
 #: The search's training seed (sub-envs 2000..2063: clear of the protocol's seeds and of the benchmark's).
 SEARCH_SEED = 2000
@@ -137,8 +136,8 @@ def write_search_report(records: Path, doc: Path) -> str:
     for task, source in CARRIED_FROM.items():
         carried = [a for a in found.get(source, {}) if a not in found.get(task, {})]
         if carried:
-            out += [f"On **{task}**, {', '.join(carried)} have no search of their own: their files hold the values "
-                    f"{source}'s search chose for them (below).", ""]
+            out += [f"On **{task}**, {', '.join(carried)}: no search on this task; each file holds the values "
+                    f"{source}'s search chose for it (below).", ""]
     for task, algorithms in found.items():
         t = TASKS[task]
         first = next(iter(next(iter(algorithms.values())).values()))

@@ -7,7 +7,7 @@ QuadCone-v1:
   n_envs: 16
   n_timesteps: 500000
   policy: MlpPolicy
-  learning_rate: 3.0e-4
+  learning_rate: 1.0e-3
   buffer_size: 300000
   learning_starts: 10000
   batch_size: 256
