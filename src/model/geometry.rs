@@ -23,6 +23,13 @@ pub fn rot_z(a: f64) -> Matrix3<f64> {
     Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
 }
 
+/// The tip of arm index k (0-based) in F_B for arms of length `arm_length`: r_i = L·(cos((i−1)π/2),
+/// sin((i−1)π/2), 0), arms counter-clockwise from X_B (the thrust point of [`Model::arm_tip`]).
+pub fn arm_tip_at(arm_length: f64, k: usize) -> Vector3<f64> {
+    let angle = k as f64 * std::f64::consts::FRAC_PI_2;
+    arm_length * Vector3::new(angle.cos(), angle.sin(), 0.0)
+}
+
 /// Arm i's sign s_i = (−1)^i, i = 1..4.
 pub fn arm_sign(i: usize) -> f64 {
     if i.is_multiple_of(2) {
@@ -93,13 +100,12 @@ impl Model {
         let mut inertia_fixed = body_inertia;
         for (k, arm) in arms.iter_mut().enumerate() {
             let i = k + 1;
-            let angle = (i as f64 - 1.0) * std::f64::consts::FRAC_PI_2;
             let cone_frame = rot_z(-std::f64::consts::PI + i as f64 * std::f64::consts::FRAC_PI_2) * rot_x(-phi);
             let axis = cone_frame.column(2).into_owned();
             let s = arm_sign(i);
             *arm = Arm {
                 s,
-                r: params.arm_length * Vector3::new(angle.cos(), angle.sin(), 0.0),
+                r: arm_tip_at(params.arm_length, k),
                 axis,
                 z_sin: cone_frame.column(0) * (s * phi.sin()),
                 z_cos: cone_frame.column(1) * -phi.sin(),

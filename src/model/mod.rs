@@ -12,7 +12,7 @@ mod integrate;
 mod state;
 
 pub use dynamics::{ArmState, External};
-pub use geometry::{arm_sign, rot_x, rot_z, Model};
+pub use geometry::{arm_sign, arm_tip_at, rot_x, rot_z, Model};
 pub use state::{
     attitude, euler_angles, is_finite, normalize_quaternion, rest_state, Inputs, State, CONE_ANGLE, CONE_RATE,
     N_INPUTS, POS, QUAT, RATES, ROTOR_RATE, STATE_LEN, VEL,

@@ -25,7 +25,7 @@ use nalgebra::{Rotation3, Vector3};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::model::{attitude, External, Model, State, CONE_RATE, POS, RATES, ROTOR_RATE, VEL};
+use crate::model::{arm_tip_at, attitude, External, Model, State, CONE_RATE, POS, RATES, ROTOR_RATE, VEL};
 use crate::params::{check_range, num, Error};
 
 use super::Goal;
@@ -209,15 +209,11 @@ impl Descent {
     }
 }
 
-/// The body-frame contact points of a vehicle of arm length `arm` with feet `gear` below the arm tips.
+/// The body-frame contact points of a vehicle of arm length `arm`: a foot `gear` below each arm tip, and the
+/// centre of the body.
 pub fn contact_points(arm: f64, gear: f64) -> [Vector3<f64>; CONTACT_POINTS] {
-    [
-        Vector3::new(arm, 0.0, -gear),
-        Vector3::new(0.0, arm, -gear),
-        Vector3::new(-arm, 0.0, -gear),
-        Vector3::new(0.0, -arm, -gear),
-        Vector3::zeros(),
-    ]
+    let foot = |k: usize| arm_tip_at(arm, k) - Vector3::new(0.0, 0.0, gear);
+    [foot(0), foot(1), foot(2), foot(3), Vector3::zeros()]
 }
 
 /// The height of the vehicle's lowest point above the ground [m], and which point it is.
