@@ -29,8 +29,10 @@ __all__ = ["ActionRatePenalty", "Curriculum", "QuadConeSB3VecEnv"]
 
 
 class QuadConeSB3VecEnv(CoreOwner, VecEnv):
-    """``num_envs`` copies of the env ``env_id`` (``QuadCone-v0``, the default, or ``QuadCone-v1``: what
-    ``make_vec_env(env_id, num_envs)`` would build) in one Rust call, with stable-baselines3's conventions:
+    """``num_envs`` copies of the env ``env_id`` (``QuadCone-v0``, the default, ``QuadCone-v1``,
+    ``QuadConeTrack-v1`` or ``QuadConeLand-v1``: what ``make_vec_env(env_id, num_envs, env_kwargs=kwargs)``
+    would build; the keywords override the id's registered ones, ``preset`` and ``task`` too, as in
+    ``gym.make``) in one Rust call, with stable-baselines3's conventions:
     same-step autoreset, ``infos[i]["terminal_observation"]`` on the step that ends an episode, and
     ``infos[i]["TimeLimit.truncated"]`` when it ended by the time limit.
 
@@ -58,11 +60,7 @@ class QuadConeSB3VecEnv(CoreOwner, VecEnv):
         if env_id is not None:
             if env_id not in ENV_PRESETS:
                 raise ValueError(f"env_id = {env_id!r} is invalid: must be one of {', '.join(ENV_IDS)}")
-            preset = ENV_PRESETS[env_id].get("preset", "v0")
-            if kwargs.get("preset", preset) != preset:
-                raise ValueError(f"preset = {kwargs['preset']!r} is invalid with env_id = {env_id!r}: "
-                                 f"{env_id} is the preset {preset!r}")
-            kwargs = {**ENV_PRESETS[env_id], **kwargs}
+            kwargs = {**ENV_PRESETS[env_id], **kwargs}  # as gym.make: the keywords override the registered ones
         self._build_core(num_envs, num_threads, max_episode_steps, kwargs)
         self.kwargs = dict(kwargs, max_episode_steps=max_episode_steps)
         self.render_mode = None

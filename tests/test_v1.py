@@ -127,8 +127,14 @@ def test_sb3_vec_env_takes_an_env_id_as_make_vec_env_does() -> None:
     assert QuadConeSB3VecEnv(1, env_id="QuadCone-v0").observation_space == QuadConeSB3VecEnv(1).observation_space
     with pytest.raises(ValueError, match=r"env_id = 'CartPole-v1' is invalid: must be one of QuadCone-v0, QuadCone-v1"):
         QuadConeSB3VecEnv(1, env_id="CartPole-v1")
-    with pytest.raises(ValueError, match=r"preset = 'v0' is invalid with env_id = 'QuadCone-v1'"):
-        QuadConeSB3VecEnv(1, env_id="QuadCone-v1", preset="v0")
+    # the keywords override the id's registered ones, as gym.make's (and so make_vec_env's) do
+    for env_id, override in [("QuadCone-v1", {"preset": "v0"}), ("QuadConeTrack-v1", {"preset": "v0"}),
+                             ("QuadConeTrack-v1", {"task": "hover"})]:
+        venv = QuadConeSB3VecEnv(1, env_id=env_id, **override)
+        single = gym.make(env_id, **override)
+        assert venv.observation_space == single.observation_space, (env_id, override)
+        venv.seed(11)
+        np.testing.assert_array_equal(venv.reset()[0], single.reset(seed=11)[0])
 
 
 def test_sb3_vec_env_infos_carry_the_distance_and_the_episode_draws() -> None:
