@@ -56,6 +56,44 @@ def test_the_same_seed_draws_the_same_reference() -> None:
     assert np.linalg.norm(refs[5][-1] - refs[5][0]) > 0.01
 
 
+def reference_from_scenario(scenario: dict[str, Any], t: float) -> np.ndarray:
+    """r(t) from the episode's draws, by the formulas the docs give (docs/tracking.md, "The reference family")."""
+    c = np.asarray(scenario["reference_centre"])
+    if scenario["reference_family"] == 1:
+        a, w = scenario["reference_half_width"], scenario["reference_rate"]
+        e1, e2 = np.asarray(scenario["reference_axes"])
+        return c + a * np.sin(w * t) * e1 + 0.5 * a * np.sin(2 * w * t) * e2
+    if scenario["reference_family"] == 2:
+        a, w, phi = (np.asarray(scenario[k]) for k in ("reference_amplitude", "reference_omega", "reference_phase"))
+        return c + (a * (np.sin(w * t + phi) - np.sin(phi))).sum(axis=0)
+    return c
+
+
+@pytest.mark.parametrize("reference", ["mixed", "constant"])
+def test_the_scenario_holds_the_reference_s_parameters(reference: str) -> None:
+    env = gym.make("QuadConeTrack-v1", reference=reference)
+    families = set()
+    for seed in range(12):
+        _, info = env.reset(seed=seed)
+        scenario = info["scenario"]
+        families.add(int(scenario["reference_family"]))
+        for step in range(1, 301):
+            _, _, terminated, truncated, info = env.step(np.zeros(8, np.float32))
+            if step % 50 == 0:
+                np.testing.assert_allclose(reference_from_scenario(scenario, step * 0.01), info["reference"],
+                                           atol=1e-12, err_msg=f"seed {seed}, step {step}")
+            if terminated or truncated:
+                break
+    assert families == ({1, 2} if reference == "mixed" else {0})
+    # The native vector env stacks the same entries for every episode, whatever its family.
+    vec = gym.make_vec("QuadConeTrack-v1", num_envs=4, vectorization_mode="vector_entry_point", reference=reference)
+    _, infos = vec.reset(seed=0)
+    for i in range(4):
+        _, info = env.reset(seed=i)
+        for key, value in info["scenario"].items():
+            np.testing.assert_array_equal(infos["scenario"][key][i], value, err_msg=key)
+
+
 def test_the_observation_previews_the_reference_the_infos_report() -> None:
     """The entries after v1's: ṙ(t), then r(t + τ) − r(t) for τ = 0.5 s and 1 s, against the references the
     infos report 50 and 100 steps later (followed with the zero action held by a nominal vehicle)."""

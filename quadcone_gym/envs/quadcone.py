@@ -300,7 +300,9 @@ class QuadConeEnv(CoreOwner, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     a fixed shape (`action_delay` and `observation_delay` in physics steps, like the keywords): its
     `fault_mask` (4 bools, arms 1-4) says whose rotor motor fails in the episode, and the gusts are
     `gust_onset`, `gust_duration` (shape (gusts,)), `gust_force` and `gust_moment` (gusts, 3), padded to
-    the configured count `gusts` (an absent gust has duration 0). At every step `info["failed_mask"]`
+    the configured count `gusts` (an absent gust has duration 0); the tracking task adds its reference's
+    parameters (`reference_family`, `reference_centre`, ...: docs/tracking.md) and the landing task its
+    `start_height`. At every step `info["failed_mask"]`
     (4 bools, arms 1-4) says which rotor motors have failed so far and `info["rotor_failed"]` whether any
     has. A vector env's infos are those gymnasium's SyncVectorEnv builds from these: arrays with `_key`
     masks.

@@ -538,6 +538,52 @@ impl Column {
 /// An entry's name, its shape (empty for a scalar) and its values.
 type Draw = (&'static str, Vec<usize>, Column);
 
+/// The tracking task's reference among an episode's draws, the same entries whatever its family (zeros
+/// where the family has no such parameter), so that a batch of episodes stacks: `reference_family` (0
+/// constant, 1 figure-eight, 2 smooth) and `reference_centre` c (3); a figure-eight's
+/// `reference_half_width` A, `reference_rate` ω and plane `reference_axes` (e₁, e₂: 2 × 3), r(t) = c +
+/// A·sin(ωt)·e₁ + (A/2)·sin(2ωt)·e₂; a smooth path's `reference_amplitude` a, `reference_omega` ω and
+/// `reference_phase` φ (harmonic × axis), r_k(t) = c_k + Σ_j a_jk·(sin(ω_jk·t + φ_jk) − sin φ_jk).
+fn reference_draws(r: &env::Reference) -> Vec<Draw> {
+    use crate::env::task::track::HARMONICS;
+    let flat = |m: &[[f64; 3]; HARMONICS]| m.iter().flatten().copied().collect::<Vec<f64>>();
+    let zeros = vec![0.0; HARMONICS * 3];
+    let (family, centre, eight, smooth) = match r {
+        env::Reference::FigureEight {
+            centre,
+            half_width,
+            omega,
+            e1,
+            e2,
+        } => (1, *centre, Some((*half_width, *omega, [*e1, *e2])), None),
+        env::Reference::Smooth {
+            centre,
+            amplitude,
+            omega,
+            phase,
+            ..
+        } => (2, *centre, None, Some((flat(amplitude), flat(omega), flat(phase)))),
+        env::Reference::Fixed { centre } => (0, *centre, None, None),
+        env::Reference::Descent(_) => (0, [0.0; 3], None, None),
+    };
+    let (a, w, axes) = eight.unwrap_or((0.0, 0.0, [[0.0; 3]; 2]));
+    let (amplitude, omega, phase) = smooth.unwrap_or((zeros.clone(), zeros.clone(), zeros));
+    vec![
+        ("reference_family", vec![], Column::Int(family)),
+        ("reference_centre", vec![3], Column::Float(centre.to_vec())),
+        ("reference_half_width", vec![], Column::Float(vec![a])),
+        ("reference_rate", vec![], Column::Float(vec![w])),
+        (
+            "reference_axes",
+            vec![2, 3],
+            Column::Float(axes.iter().flatten().copied().collect()),
+        ),
+        ("reference_amplitude", vec![HARMONICS, 3], Column::Float(amplitude)),
+        ("reference_omega", vec![HARMONICS, 3], Column::Float(omega)),
+        ("reference_phase", vec![HARMONICS, 3], Column::Float(phase)),
+    ]
+}
+
 /// One entry over the batch, shaped `shape` (the batch first): row `rows[j]` holds `values`' j-th item (`width`
 /// values), every other row `zero`.
 fn scatter<'a, 'py, T: numpy::Element + Copy + 'a>(
@@ -611,7 +657,11 @@ impl EnvCoreHandle {
             // The landing task: the start's height, drawn last.
             entries.push(("start_height", scalar(d.top)));
         }
-        entries.into_iter().map(|(name, (shape, c))| (name, shape, c)).collect()
+        let mut out: Vec<Draw> = entries.into_iter().map(|(name, (shape, c))| (name, shape, c)).collect();
+        if cfg.task == Task::Track {
+            out.extend(reference_draws(&s.reference));
+        }
+        out
     }
 
     fn check_index(&self, i: usize) -> PyResult<()> {
