@@ -53,7 +53,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from .sim import QuadConeBatchSim
+from .sim import QuadConeBatchSim, ideal_motor_params
 
 __all__ = ["INPUT_SCALES", "MODEL_PARAMETERS", "N_INPUTS", "N_STATE", "STATE_BLOCKS", "STATE_SCALES", "Design",
            "Linearisation", "LQRPolicy", "bryson_weights", "check_flyable", "controllability_rank", "design",
@@ -86,15 +86,6 @@ MODEL_PARAMETERS = ("mass", "body_inertia", "k_f", "k_m", "arm_length")
 #: rotor rates being ~400 rad/s).
 STATE_STEP = 1e-5
 INPUT_STEP = 1e-2
-
-
-def _design_params(params: Mapping[str, Any]) -> dict[str, Any]:
-    """Simulator keywords of a parameter dict (``env.params`` or ``default_params()``), with ideal motors."""
-    names = {k["name"] for k in _core.KEYWORDS if k["physics"]}
-    out = {k: v for k, v in params.items() if k in names and k != "motor_tau"}
-    out["cone_motor_tau"] = 0.0
-    out["rotor_motor_tau"] = 0.0
-    return out
 
 
 def hover_inputs(params: Mapping[str, Any]) -> NDArray[np.float64]:
@@ -146,7 +137,7 @@ def state_derivative(params: Mapping[str, Any], x: ArrayLike, u: ArrayLike) -> N
     us = np.atleast_2d(np.asarray(u, dtype=np.float64))
     if xs.shape[1:] != (N_STATE,) or us.shape != (len(xs), N_INPUTS):
         raise ValueError(f"x and u must have shapes (K, {N_STATE}) and (K, {N_INPUTS}), got {xs.shape} and {us.shape}")
-    sim = QuadConeBatchSim(len(xs), **_design_params(params))
+    sim = QuadConeBatchSim(len(xs), **ideal_motor_params(params))
     sim.set_state(position=xs[:, POS], velocity=xs[:, VEL], quaternion=_quaternion(xs[:, ATT]),
                   body_rates=xs[:, RATES], cone_angles=HOVER_CONE_ANGLES + xs[:, CONES])
     # Zero physics steps: the commands are saturated and, the motors being ideal, become the applied rates.

@@ -15,7 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import _core
 from ._validate import as_real_array
 
-__all__ = ["STATE_FIELDS", "QuadConeBatchSim", "QuadConeSim"]
+__all__ = ["STATE_FIELDS", "QuadConeBatchSim", "QuadConeSim", "ideal_motor_params"]
 
 #: State fields, their offsets and lengths in the packed 25-vector of `_core` (the state layout of
 #: src/model.rs).
@@ -154,6 +154,17 @@ class QuadConeSim:
         out: dict[str, Any] = {k: v[0] for k, v in self._batch.state().items()}
         out["time"] = float(out["time"])
         return out
+
+
+def ideal_motor_params(params: Any) -> dict[str, Any]:
+    """The simulator's keywords of a parameter dict (``env.params``, ``default_params()`` or a drawn vehicle's)
+    with ideal motors (both time constants 0): the vehicle whose state derivative is the paper's at the
+    given motor rates."""
+    names = {k["name"] for k in _core.KEYWORDS if k["physics"]}
+    out = {k: v for k, v in dict(params).items() if k in names and k != "motor_tau"}
+    out["cone_motor_tau"] = 0.0
+    out["rotor_motor_tau"] = 0.0
+    return out
 
 
 def _physics_table() -> str:

@@ -23,17 +23,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from .sim import QuadConeBatchSim
+from .sim import QuadConeBatchSim, ideal_motor_params
 
 __all__ = ["LevelTrim", "level_accelerations", "level_trim", "rotor_rate_max"]
-
-
-def _physics(params: Mapping[str, Any]) -> dict[str, Any]:
-    names = {k["name"] for k in _core.KEYWORDS if k["physics"]}
-    out = {k: v for k, v in params.items() if k in names and k != "motor_tau"}
-    out["cone_motor_tau"] = 0.0
-    out["rotor_motor_tau"] = 0.0
-    return out
 
 
 def rotor_rate_max(params: Mapping[str, Any]) -> float:
@@ -49,7 +41,7 @@ def level_accelerations(params: Mapping[str, Any], cone_angles: ArrayLike,
     theta = np.atleast_2d(np.asarray(cone_angles, dtype=np.float64))
     rates = np.atleast_2d(np.asarray(rotor_rates, dtype=np.float64))
     k = len(theta)
-    sim = QuadConeBatchSim(k, **_physics(params))
+    sim = QuadConeBatchSim(k, **ideal_motor_params(params))
     sim.set_state(position=np.zeros((k, 3)), velocity=np.zeros((k, 3)), quaternion=np.tile([1.0, 0, 0, 0], (k, 1)),
                   body_rates=np.zeros((k, 3)), cone_angles=theta)
     sim.step(np.zeros((k, 4)), rates, n=0)

@@ -11,7 +11,7 @@ import pytest
 pytest.importorskip("scipy")
 
 from quadcone_gym import _core
-from quadcone_gym.sim import QuadConeBatchSim
+from quadcone_gym.sim import QuadConeBatchSim, ideal_motor_params
 from quadcone_gym.trim import level_accelerations, level_trim, rotor_rate_max
 
 P = dict(_core.default_params())
@@ -51,9 +51,7 @@ def test_the_trim_has_the_vehicle_s_four_fold_symmetry() -> None:
 def test_the_integrator_flies_the_trim_level_at_its_acceleration() -> None:
     heading = math.radians(30)
     t = level_trim(P, heading, starts=8)
-    sim = QuadConeBatchSim(1, **{**{k: v for k, v in P.items() if k in {x["name"] for x in _core.KEYWORDS
-                                                                          if x["physics"]} and k != "motor_tau"},
-                                  "cone_motor_tau": 0.0, "rotor_motor_tau": 0.0})
+    sim = QuadConeBatchSim(1, **ideal_motor_params(P))
     sim.set_state(position=np.zeros((1, 3)), velocity=np.zeros((1, 3)), quaternion=[[1.0, 0, 0, 0]],
                   body_rates=np.zeros((1, 3)), cone_angles=[t.cone_angles])
     duration = 0.2

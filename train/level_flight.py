@@ -27,7 +27,7 @@ import quadcone_gym  # noqa: F401  (registers the envs)
 from quadcone_gym import _core
 from quadcone_gym.evaluation.report import refill
 from quadcone_gym.protocol import PROTOCOL_SEEDS
-from quadcone_gym.trim import level_trim
+from quadcone_gym.trim import level_trim, rotor_rate_max
 
 DEFAULT_OUT = Path("docs/tracking/level_flight.md")
 ENV_ID = "QuadConeTrack-v1"
@@ -80,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
     for name, change in corners.items():
         params = {**p, **change}
         # ϖ_max is the nominal vehicle's (the action mapping does not know the drawn parameters)
-        w_max = 2.0 * float(_core.hover_rotor_rates(phi=p["phi"], mass=p["mass"], gravity=g, k_f=p["k_f"])[1])
+        w_max = rotor_rate_max(p)
         for heading in ((0.0, 15.0, 30.0, 45.0) if not change else (0.0, 45.0)):
             t = level_trim(params, math.radians(heading), w_max=w_max)
             capacities.append(t.acceleration)
