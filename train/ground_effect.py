@@ -22,7 +22,7 @@ import numpy as np
 
 from quadcone_gym import _core, scenarios
 from quadcone_gym.evaluation import suite
-from quadcone_gym.evaluation.report import refill
+from quadcone_gym.evaluation.report import write_quoted
 from quadcone_gym.evaluation.runner import evaluate_batched
 from quadcone_gym.protocol import PROTOCOL_SEEDS
 
@@ -72,12 +72,7 @@ def main(argv: list[str] | None = None) -> int:
                              f"{np.mean(speeds) if speeds else float('nan'):.3f}")
             lines.append(f"| {controller} | {pattern} | {cells[0]} | {cells[1]} |")
             print(lines[-1], flush=True)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    text = "\n".join(lines) + "\n"
-    args.out.write_text(text)
-    if args.out == DEFAULT_OUT:  # docs/landing.md quotes it
-        refill(Path("docs/landing.md"), str(DEFAULT_OUT), text)
-    print(f"wrote {args.out}")
+    write_quoted(lines, args.out, DEFAULT_OUT, Path("docs/landing.md"))
     return 0
 
 

@@ -25,7 +25,7 @@ import numpy as np
 
 import quadcone_gym  # noqa: F401  (registers the envs)
 from quadcone_gym import _core
-from quadcone_gym.evaluation.report import refill
+from quadcone_gym.evaluation.report import write_quoted
 from quadcone_gym.protocol import PROTOCOL_SEEDS
 from quadcone_gym.trim import level_trim, rotor_rate_max
 
@@ -123,12 +123,7 @@ def main(argv: list[str] | None = None) -> int:
               f"{int((drifts_a < SUCCESS_RADIUS).sum())} of {len(seeds)} episodes: level flight is within the "
               "vehicle's reach on these episodes, at the cost of that drift in the gusts it cannot hold level "
               "(an ideal controller; motor lag and delays add to it)."]
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    text = "\n".join(lines) + "\n"
-    args.out.write_text(text)
-    if args.out == DEFAULT_OUT:  # docs/tracking.md quotes it
-        refill(Path("docs/tracking.md"), str(DEFAULT_OUT), text)
-    print(f"wrote {args.out}")
+    write_quoted(lines, args.out, DEFAULT_OUT, Path("docs/tracking.md"))
     return 0
 
 

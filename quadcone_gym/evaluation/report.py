@@ -217,3 +217,14 @@ def refill(doc: Path, source: str, content: str) -> None:
     if count == 0:
         raise SystemExit(f"{doc} has no block quoting {source} (<!-- begin {source} --> ... <!-- end {source} -->)")
     doc.write_text(new, encoding="utf-8")
+
+
+def write_quoted(lines: list[str], out: Path, default: Path, doc: Path) -> None:
+    """Writes ``lines`` to ``out`` (a generated table) and, when ``out`` is its ``default`` place, refills the
+    copy of it that ``doc`` quotes (`refill`); a table written elsewhere is left unquoted."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    text = "\n".join(lines) + "\n"
+    out.write_text(text, encoding="utf-8")
+    if out == default:
+        refill(doc, str(default), text)
+    print(f"wrote {out}")
