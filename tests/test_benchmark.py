@@ -269,6 +269,38 @@ def test_a_candidate_file_is_the_committed_one_with_the_candidate_s_values(tmp_p
     assert hyperparams_entry(Cell("v0_rotor_loss", "sac", 0), tmp_path)[1]["learning_rate"] == 1.0e-3
 
 
+@pytest.mark.slow
+def test_a_tiny_search_trains_every_candidate_on_development_seeds_and_reports_them(tmp_path: Path) -> None:
+    from quadcone_gym.benchmark.search import (
+        CANDIDATES,
+        SEARCH_SEED,
+        record_path,
+        run_search,
+        search_records,
+        write_search_report,
+    )
+
+    (tmp_path / "hp").mkdir()
+    (tmp_path / "hp" / "ppo_v0_rotor_loss.yml").write_text(PPO_TINY)
+    records = tmp_path / "records"
+    args = {"hyperparams_dir": tmp_path / "hp", "budget": BUDGET, "curve_points": 2, "curve_episodes": 2,
+            "log": lambda m: None}
+    run_search(tmp_path / "runs", records, ("v0_rotor_loss",), ("ppo",), **args)
+    found = search_records(records)
+    assert set(found["v0_rotor_loss"]["ppo"]) == set(CANDIDATES["ppo"])
+    for name, values in CANDIDATES["ppo"].items():
+        r = json.loads(record_path(records, "v0_rotor_loss", "ppo", name).read_text())
+        assert r["development_only"] and r["final"] is None and r["seed"] == SEARCH_SEED
+        assert r["hyperparams"]["learning_rate"] == values["learning_rate"] and len(r["curve"]) == 2
+    # a second run finds every record and trains nothing
+    before = {p: p.stat().st_mtime_ns for p in records.rglob("*.json")}
+    run_search(tmp_path / "runs", records, ("v0_rotor_loss",), ("ppo",), **args)
+    assert before == {p: p.stat().st_mtime_ns for p in records.rglob("*.json")}
+    doc = tmp_path / "search.md"
+    write_search_report(records, doc)
+    assert all(name in doc.read_text() for name in CANDIDATES["ppo"])
+
+
 def test_the_committed_files_hold_the_search_s_choice() -> None:
     from quadcone_gym.benchmark.search import CANDIDATES, choice, search_records
 

@@ -139,8 +139,9 @@ def run_cell(cell: Cell, results: Path, runs: Path, *, hyperparams_dir: Path = H
              budget: int | None = None, curve_points: int | None = None, curve_episodes: int | None = None,
              final_episodes: int | None = None, conditions: tuple[str, ...] = SUITE_CONDITIONS,
              device: str = "cpu", torch_threads: int = 1, development_only: bool = False, command: str = "",
-             log: Any = print) -> str:
-    """Trains ``cell`` (or resumes it), evaluates it and writes its record ``cell.result_path(results)``.
+             log: Any = print, record: Path | None = None, work: Path | None = None) -> str:
+    """Trains ``cell`` (or resumes it), evaluates it and writes its record ``cell.result_path(results)`` (or
+    ``record``), with its work files in ``cell.work_dir(runs)`` (or ``work``).
     Returns ``"done"`` when the record existed (nothing is run), else ``"finished"``. ``budget``,
     ``curve_points``, ``curve_episodes`` and ``final_episodes`` override the task's (a short suite; they are
     recorded). With ``development_only`` (the hyperparameter search) the policy never flies a protocol seed:
@@ -148,10 +149,10 @@ def run_cell(cell: Cell, results: Path, runs: Path, *, hyperparams_dir: Path = H
     cell (its ``.lock``): several runs of the same command share the cells, one per core.
     """
 
-    out = cell.result_path(results)
+    out = cell.result_path(results) if record is None else record
     if out.is_file():
         return "done"
-    work = cell.work_dir(runs)
+    work = cell.work_dir(runs) if work is None else work
     work.mkdir(parents=True, exist_ok=True)
     if not _lock(work):
         return "busy"

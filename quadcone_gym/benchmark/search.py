@@ -20,7 +20,7 @@ from ..training.hyperparams import read_yaml
 from .cells import HYPERPARAMS_DIR, TASKS, Cell
 
 __all__ = ["CANDIDATES", "CARRIED_FROM", "SCORE_POINTS", "SEARCH_SEED", "candidate_file", "chosen", "choice",
-           "run_search", "score", "search_records", "write_search_report"]
+           "record_path", "run_search", "score", "search_records", "write_search_report"]
 
 #: The searched values per algorithm: each candidate's name and the keys it sets over the committed file.
 CANDIDATES: dict[str, dict[str, dict[str, Any]]] = {
@@ -55,26 +55,28 @@ def candidate_file(task: str, algorithm: str, name: str, directory: Path,
     return path
 
 
-def _dirs(root: Path, task: str, algorithm: str, name: str) -> tuple[Path, Path, Path]:
-    base = root / task / algorithm / name
-    return base / "hp", base / "results", base / "runs"
+def record_path(records: Path, task: str, algorithm: str, name: str) -> Path:
+    """Where candidate ``name``'s record is: ``records/<task>/<algo>/<name>.json``."""
+    return records / task / algorithm / f"{name}.json"
 
 
 def run_search(root: Path, records: Path, tasks: tuple[str, ...], algorithms: tuple[str, ...], *,
                hyperparams_dir: Path = HYPERPARAMS_DIR, log: Any = print, **run_kwargs: Any) -> None:
     """Trains every candidate of ``algorithms`` on ``tasks`` that has no record yet (resuming an interrupted
-    one); work files under ``root``, records under ``records/<task>/<algo>/<candidate>``."""
+    one); work files under ``root/<task>/<algo>/<candidate>`` (its file in ``hp/``, its training in
+    ``work/``), records at `record_path`."""
     from .runner import run_cell
 
     for task in tasks:
         for algorithm in algorithms:
             for name in CANDIDATES[algorithm]:
-                hp_dir, _, runs = _dirs(root, task, algorithm, name)
-                candidate_file(task, algorithm, name, hp_dir, hyperparams_dir)
+                base = root / task / algorithm / name
+                candidate_file(task, algorithm, name, base / "hp", hyperparams_dir)
                 cell = Cell(task, algorithm, SEARCH_SEED)
                 log(f"search {cell.id} {name}")
-                state = run_cell(cell, records / task / algorithm / name, runs, hyperparams_dir=hp_dir,
-                                 development_only=True, log=log, **run_kwargs)
+                state = run_cell(cell, records, root, hyperparams_dir=base / "hp", development_only=True, log=log,
+                                 record=record_path(records, task, algorithm, name), work=base / "work",
+                                 **run_kwargs)
                 if state != "finished":
                     log(f"search {cell.id} {name}: {'done before' if state == 'done' else 'busy elsewhere'}; skipped")
 
@@ -92,7 +94,7 @@ def search_records(records: Path) -> dict[str, dict[str, dict[str, dict[str, Any
     for task in TASKS:
         for algorithm, names in CANDIDATES.items():
             for name in names:
-                path = Cell(task, algorithm, SEARCH_SEED).result_path(records / task / algorithm / name)
+                path = record_path(records, task, algorithm, name)
                 if path.is_file():
                     found.setdefault(task, {}).setdefault(algorithm, {})[name] = json.loads(path.read_text())
     return found
