@@ -344,3 +344,13 @@ def test_a_cell_another_live_run_holds_is_left_to_it_and_a_dead_run_s_is_taken_o
     (work / LOCK).write_text(dead.stdout.strip())  # an owner that has exited
     assert _lock(work)
     assert (work / LOCK).read_text() == str(os.getpid())
+
+
+def test_a_record_names_the_commit_its_run_loaded() -> None:
+    from quadcone_gym.benchmark import runner
+
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True)
+    if head.returncode != 0:
+        pytest.skip("not a git checkout")
+    assert runner.LOADED_COMMIT == head.stdout.strip()
+    assert runner._versions()["commit"] == runner.LOADED_COMMIT

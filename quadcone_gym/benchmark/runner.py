@@ -327,6 +327,21 @@ def _train(cell: Cell, out: Path, work: Path, *, hyperparams_dir: Path, budget: 
     return "finished"
 
 
+def _source_commit() -> str | None:
+    """The commit of the source checkout this package was imported from (None for an installed wheel)."""
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(quadcone_gym.__file__).parent,
+                              capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return head.stdout.strip() if head.returncode == 0 else None
+
+
+#: Taken when the runner is imported, not when a record is written: a run of several hours trains with the code
+#: it loaded, whatever is committed meanwhile.
+LOADED_COMMIT = _source_commit()
+
+
 def _versions() -> dict[str, str]:
     import importlib.metadata as md
 
@@ -340,11 +355,6 @@ def _versions() -> dict[str, str]:
             continue
     found["quadcone_gym"] = quadcone_gym.__version__
     found["python"] = sys.version.split()[0]
-    try:  # the commit of a source checkout (none for an installed wheel)
-        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(quadcone_gym.__file__).parent,
-                              capture_output=True, text=True, timeout=10)
-        if head.returncode == 0:
-            found["commit"] = head.stdout.strip()
-    except OSError:
-        pass
+    if LOADED_COMMIT is not None:
+        found["commit"] = LOADED_COMMIT
     return found
