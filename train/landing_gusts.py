@@ -3,9 +3,10 @@
     python train/landing_gusts.py     # writes docs/landing/gusts.md and refills docs/landing.md's copy
 
 The committed landing policy flies every fault pattern of `QuadConeLand-v1` at v1's defaults on development reset
-seeds (20040-20139, those of docs/landing.md's "What was tried"), as it is and with the gusts off (`gust_max` =
-0, every other part of the scenario drawn as before: the same seeds give the same faults, parameters and
-noise). Each failed episode is counted by its cause, and by whether a mid-flight fault struck in the last
+seeds (20040-20139, those of docs/landing.md's "What was tried"), as it is and with the gusts scaled to nothing
+(`gust_max` = 1e-12: the gusts are still drawn, so every later draw of the episode, its start height and
+sensor noise among them, is the same as with v1's gusts; `gust_max` = 0 would skip their draws and shift the
+rest). Each failed episode is counted by its cause, and by whether a mid-flight fault struck in the last
 second before it ended.
 """
 
@@ -27,6 +28,8 @@ DEFAULT_OUT = Path("docs/landing/gusts.md")
 FIRST_SEED = 20040
 CONTROL_DT = 0.01
 CAUSES = ("sliding", "hard", "tilted", "off_pad")
+#: gust_max of the episodes "without" gusts: their draws made, their force nil.
+GUSTS_OFF = 1e-12
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -40,12 +43,13 @@ def main(argv: list[str] | None = None) -> int:
     extra = suite.controller_kwargs("land", models)
     lines = ["Command: `python train/landing_gusts.py`.", "",
              f"The land policy (`models/land`), development reset seeds {seeds[0]}-{seeds[-1]} per fault pattern, "
-             "v1's defaults with and without the gusts. Landed [%] per pattern; the failures by cause, and how many "
+             "v1's defaults with its gusts and with the same gusts scaled by 1e-12 (the same episodes otherwise). "
+             "Landed [%] per pattern; the failures by cause, and how many "
              "of them had a mid-flight fault strike in their last second.", "",
              "| gusts | mean | " + " | ".join(scenarios.PATTERNS) + " | failed | " + " | ".join(CAUSES)
              + " | other | fault in the last second |",
              "|---" * (len(scenarios.PATTERNS) + len(CAUSES) + 5) + "|"]
-    for label, kwargs in (("v1's (up to 0.5·m·g)", {}), ("off", {"gust_max": 0.0})):
+    for label, kwargs in (("v1's (up to 0.5·m·g)", {}), ("off (1e-12·m·g)", {"gust_max": GUSTS_OFF})):
         rates, causes, late, failed = [], Counter(), 0, 0
         for pattern in scenarios.PATTERNS:
             episodes, _ = evaluate_batched(None, policy, seeds, env_id=ENV_ID,
