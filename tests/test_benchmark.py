@@ -209,6 +209,7 @@ def test_a_tiny_suite_killed_mid_cell_resumes_and_aggregates_as_rliable_does(tmp
     resumed = read(results / "cells" / "v0_rotor_loss" / "sac_seed0.json")
     assert [s["start_timesteps"] for s in resumed["segments"]] == [0, steps]
     assert resumed["segments"][0]["end_timesteps"] == steps
+    assert all(seg["commit"] == resumed["versions"].get("commit") for seg in resumed["segments"])
     assert resumed["curve"][0] == killed["curve"][0]  # the curve goes on from the checkpoint's
     assert [p["steps"] for p in resumed["curve"]] == [BUDGET // 3, 2 * BUDGET // 3, BUDGET]
     assert resumed["num_timesteps"] == BUDGET and resumed["update_to_data"] == 2 / 4
@@ -354,3 +355,4 @@ def test_a_record_names_the_commit_its_run_loaded() -> None:
         pytest.skip("not a git checkout")
     assert runner.LOADED_COMMIT == head.stdout.strip()
     assert runner._versions()["commit"] == runner.LOADED_COMMIT
+    assert isinstance(runner.LOADED_DIRTY, bool)

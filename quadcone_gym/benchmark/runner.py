@@ -242,7 +242,8 @@ def _train(cell: Cell, out: Path, work: Path, *, hyperparams_dir: Path, budget: 
         model = cls(policy, env, seed=env_seed, device=device, verbose=0, **kwargs)
     start_steps = int(model.num_timesteps)
     progress["segments"].append({"command": command, "start_timesteps": start_steps, "end_timesteps": start_steps,
-                                 "wall_time_s": 0.0, "load_average_start": round(os.getloadavg()[0], 2)})
+                                 "wall_time_s": 0.0, "load_average_start": round(os.getloadavg()[0], 2),
+                                 "commit": LOADED_COMMIT, "dirty": LOADED_DIRTY})
     curve_seeds = list(range(task.curve_seed, task.curve_seed + n_curve))
     points = [total * k // points_n for k in range(1, points_n + 1)]
     points = [p for p in points if p > start_steps]
@@ -327,19 +328,21 @@ def _train(cell: Cell, out: Path, work: Path, *, hyperparams_dir: Path, budget: 
     return "finished"
 
 
-def _source_commit() -> str | None:
-    """The commit of the source checkout this package was imported from (None for an installed wheel)."""
+def _git(*args: str) -> str | None:
+    """A git command's output in the source checkout this package was imported from (None without one)."""
     try:
-        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(quadcone_gym.__file__).parent,
-                              capture_output=True, text=True, timeout=10)
+        out = subprocess.run(["git", *args], cwd=Path(quadcone_gym.__file__).parent, capture_output=True,
+                             text=True, timeout=10)
     except (OSError, subprocess.SubprocessError):
         return None
-    return head.stdout.strip() if head.returncode == 0 else None
+    return out.stdout.strip() if out.returncode == 0 else None
 
 
 #: Taken when the runner is imported, not when a record is written: a run of several hours trains with the code
-#: it loaded, whatever is committed meanwhile.
-LOADED_COMMIT = _source_commit()
+#: it loaded, whatever is committed meanwhile. Each training segment records both (a resumed cell may have
+#: trained on several); ``dirty``: tracked files differed from that commit.
+LOADED_COMMIT = _git("rev-parse", "HEAD")
+LOADED_DIRTY = None if LOADED_COMMIT is None else bool(_git("status", "--porcelain", "--untracked-files=no"))
 
 
 def _versions() -> dict[str, str]:
