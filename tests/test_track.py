@@ -71,20 +71,22 @@ def reference_from_scenario(scenario: dict[str, Any], t: float) -> np.ndarray:
 
 @pytest.mark.parametrize("reference", ["mixed", "constant"])
 def test_the_scenario_holds_the_reference_s_parameters(reference: str) -> None:
-    env = gym.make("QuadConeTrack-v1", reference=reference)
-    families = set()
+    env = gym.make("QuadConeTrack-v1", reference=reference, terminate_distance=100.0)  # long episodes
+    families, checked = set(), 0
     for seed in range(12):
         _, info = env.reset(seed=seed)
         scenario = info["scenario"]
         families.add(int(scenario["reference_family"]))
-        for step in range(1, 301):
+        for step in range(1, 1001):
             _, _, terminated, truncated, info = env.step(np.zeros(8, np.float32))
             if step % 50 == 0:
+                checked += 1
                 np.testing.assert_allclose(reference_from_scenario(scenario, step * 0.01), info["reference"],
                                            atol=1e-12, err_msg=f"seed {seed}, step {step}")
             if terminated or truncated:
                 break
     assert families == ({1, 2} if reference == "mixed" else {0})
+    assert checked >= 12 * 8  # r(t) checked over several seconds of every episode
     # The native vector env stacks the same entries for every episode, whatever its family.
     vec = gym.make_vec("QuadConeTrack-v1", num_envs=4, vectorization_mode="vector_entry_point", reference=reference)
     _, infos = vec.reset(seed=0)
