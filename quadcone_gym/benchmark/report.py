@@ -74,6 +74,11 @@ def render(results: Path, figures: str = "benchmark") -> str:
                 "(each segment's is in its record): with a load near 2, two runs shared the two cores."
                 if loads else "")
         out += ["Machine: " + "; ".join(machines) + "." + load, ""]
+        train = sum(r["wall_time_s"] for r in records) / 3600
+        evaluation = sum(r["evaluation_time_s"] for r in records) / 3600
+        out += [f"Compute: the {len(records)} finished runs took {train:.1f} h of training and {evaluation:.1f} h of "
+                "evaluation (the sum of the runs' own wall times, two runs at once on the two cores; the "
+                "hyperparameter search's runs are in [its report](benchmark_search.md)).", ""]
     for name, task in agg["tasks"].items():
         out += [f"## {name}", "", f"{TASKS[name].description if name in TASKS else task['env_id']}: "
                 f"`{task['env_id']}` with `{task['env_kwargs']}`, {task['budget']:,} env steps per run.", "",
