@@ -5,8 +5,8 @@ its four thrust axes on their cones instead (each up to 2φ from body Z, outward
 eq. 6 and 38) and keep its body level. `level_trim` finds the largest horizontal acceleration it can hold so:
 body level and at rest, cones held (θ̇_i = 0, so eq. 37's normal mode holds for any ϖ_i ≥ 0), rotor rates
 within the env's range [0, ϖ_max] (ϖ_max = 2·ϖ_2 of eq. 29, the action mapping's), and the vertical and the
-angular accelerations zero. The accelerations are the core's (`QuadConeBatchSim`, ideal motors, zero
-physics steps: the state derivative at the given inputs). The optimisation is scipy's SLSQP from several
+angular accelerations zero. The accelerations are the core's (`quadcone_gym.lqr.state_derivative`:
+`QuadConeBatchSim` with ideal motors, zero physics steps). The optimisation is scipy's SLSQP from several
 starts (scipy is in the ``benchmark`` extra).
 
 This bounds what level flight can hold in trim; `train/level_flight.py` sets it against the tracking task's
@@ -22,8 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import _core
-from .sim import QuadConeBatchSim, ideal_motor_params
+from . import _core, lqr
 
 __all__ = ["LevelTrim", "level_accelerations", "level_trim", "rotor_rate_max"]
 
@@ -37,16 +36,14 @@ def rotor_rate_max(params: Mapping[str, Any]) -> float:
 def level_accelerations(params: Mapping[str, Any], cone_angles: ArrayLike,
                         rotor_rates: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The linear (world frame) and angular (body frame) accelerations of level vehicles at rest, for a batch of
-    cone angles θ_1..4 [rad] and rotor rates ϖ_1..4 [rad/s] with the cones held: (K, 4) each -> (K, 3) each."""
+    cone angles θ_1..4 [rad] and rotor rates ϖ_1..4 [rad/s] with the cones held: (K, 4) each -> (K, 3) each
+    (`quadcone_gym.lqr.state_derivative` at the level, resting state)."""
     theta = np.atleast_2d(np.asarray(cone_angles, dtype=np.float64))
     rates = np.atleast_2d(np.asarray(rotor_rates, dtype=np.float64))
-    k = len(theta)
-    sim = QuadConeBatchSim(k, **ideal_motor_params(params))
-    sim.set_state(position=np.zeros((k, 3)), velocity=np.zeros((k, 3)), quaternion=np.tile([1.0, 0, 0, 0], (k, 1)),
-                  body_rates=np.zeros((k, 3)), cone_angles=theta)
-    sim.step(np.zeros((k, 4)), rates, n=0)
-    s = sim.state()
-    return np.asarray(s["acceleration"]), np.asarray(s["angular_acceleration"])
+    x = np.zeros((len(theta), lqr.N_STATE))
+    x[:, lqr.CONES] = theta - lqr.HOVER_CONE_ANGLES
+    f = lqr.state_derivative(params, x, np.concatenate([np.zeros_like(rates), rates], axis=1))
+    return f[:, lqr.VEL], f[:, lqr.RATES]
 
 
 @dataclass(frozen=True)

@@ -5,11 +5,13 @@ from __future__ import annotations
 
 import math
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
 pytest.importorskip("scipy")
 
+import quadcone_gym  # noqa: F401  (registers the envs)
 from quadcone_gym import _core
 from quadcone_gym.sim import QuadConeBatchSim, ideal_motor_params
 from quadcone_gym.trim import level_accelerations, level_trim, rotor_rate_max
@@ -23,6 +25,8 @@ def test_the_hover_inputs_are_a_level_trim_of_zero_acceleration() -> None:
     np.testing.assert_allclose(a, 0.0, atol=1e-9)
     np.testing.assert_allclose(alpha, 0.0, atol=1e-9)
     assert rotor_rate_max(P) == pytest.approx(2 * w24)
+    # the env's own ϖ_max, which scales its actions
+    assert rotor_rate_max(P) == pytest.approx(gym.make("QuadCone-v0").unwrapped.params["rotor_rate_max"], rel=1e-12)
 
 
 @pytest.mark.parametrize("phi", [math.pi / 20, math.pi / 10, math.pi / 8])
