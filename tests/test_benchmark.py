@@ -303,16 +303,16 @@ def test_a_tiny_search_trains_every_candidate_on_development_seeds_and_reports_t
 
 
 def test_the_committed_files_hold_the_search_s_choice() -> None:
-    from quadcone_gym.benchmark.search import CANDIDATES, choice, search_records
+    from quadcone_gym.benchmark.search import CANDIDATES, chosen, search_records
 
     found = search_records(ROOT / "docs" / "benchmark" / "search")
-    assert set(found.get("v0_rotor_loss", {})) == set(CANDIDATES), "v0's search covers every algorithm"
+    for task in TASKS:
+        assert set(found.get(task, {})) == set(CANDIDATES), f"{task}'s search covers every algorithm"
     for task, algorithms in found.items():
         for algorithm, candidates in algorithms.items():
             assert set(candidates) == set(CANDIDATES[algorithm]), (task, algorithm)
     for cell in cells(seeds=(0,)):
-        best = choice(found, cell.task, cell.algorithm)
-        assert best is not None, cell.id
+        best = chosen(found[cell.task][cell.algorithm])
         _, hp = hyperparams_entry(cell)
         for key, value in CANDIDATES[cell.algorithm][best].items():
             assert hp[key] == value, f"{cell.id}: the search chose {best}"

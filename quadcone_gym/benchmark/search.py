@@ -19,8 +19,8 @@ from .. import artifacts
 from ..training.hyperparams import read_yaml
 from .cells import HYPERPARAMS_DIR, TASKS, Cell
 
-__all__ = ["CANDIDATES", "CARRIED_FROM", "SCORE_POINTS", "SEARCH_SEED", "candidate_file", "chosen", "choice",
-           "record_path", "run_search", "score", "search_records", "write_search_report"]
+__all__ = ["CANDIDATES", "SCORE_POINTS", "SEARCH_SEED", "candidate_file", "chosen", "record_path", "run_search",
+           "score", "search_records", "write_search_report"]
 
 #: The searched values per algorithm: each candidate's name and the keys it sets over the committed file.
 CANDIDATES: dict[str, dict[str, dict[str, Any]]] = {
@@ -30,9 +30,6 @@ CANDIDATES: dict[str, dict[str, dict[str, Any]]] = {
     "tqc": {"lr_3e-4": {"learning_rate": 3.0e-4}, "lr_1e-3": {"learning_rate": 1.0e-3}},
     "ppo_lstm": {"lr_3e-4": {"learning_rate": 3.0e-4}, "lr_1e-3": {"learning_rate": 1.0e-3}},
 }
-#: Where an algorithm has no search of its own on a task, the task whose choice its file takes (the values
-#: that task's search chose for it).
-CARRIED_FROM = {"v1_hover": "v0_rotor_loss"}
 #: The search's training seed (sub-envs 2000..2063: clear of the protocol's seeds and of the benchmark's).
 SEARCH_SEED = 2000
 SCORE_POINTS = 3
@@ -105,15 +102,6 @@ def chosen(candidates: dict[str, dict[str, Any]]) -> str:
     return max(candidates, key=lambda n: score(candidates[n]))
 
 
-def choice(found: dict[str, dict[str, dict[str, dict[str, Any]]]], task: str, algorithm: str) -> str | None:
-    """The candidate the file of ``algorithm`` on ``task`` holds: its own search's choice, else that of the task
-    it is carried from (`CARRIED_FROM`); None before either has run."""
-    for source in (task, CARRIED_FROM.get(task)):
-        if source is not None and algorithm in found.get(source, {}):
-            return chosen(found[source][algorithm])
-    return None
-
-
 def _load(record: dict[str, Any]) -> str:
     """The range of the 1-minute load average at a record's checkpoints ("-" where it was not recorded)."""
     loads = [seg[k] for seg in record["segments"] for k in ("load_average_start", "load_average") if k in seg]
@@ -135,11 +123,6 @@ def write_search_report(records: Path, doc: Path) -> str:
            "the candidate's checkpoints (near 2: two runs shared the two cores). Command: `python "
            "train/benchmark.py --search --tasks TASK --algorithms ALGOS`.", ""]
     found = search_records(records)
-    for task, source in CARRIED_FROM.items():
-        carried = [a for a in found.get(source, {}) if a not in found.get(task, {})]
-        if carried:
-            out += [f"On **{task}**, {', '.join(carried)}: no search on this task; each file holds the values "
-                    f"{source}'s search chose for it (below).", ""]
     for task, algorithms in found.items():
         t = TASKS[task]
         first = next(iter(next(iter(algorithms.values())).values()))
