@@ -356,3 +356,20 @@ def test_a_record_names_the_commit_its_run_loaded() -> None:
     assert runner.LOADED_COMMIT == head.stdout.strip()
     assert runner._versions()["commit"] == runner.LOADED_COMMIT
     assert isinstance(runner.LOADED_DIRTY, bool)
+
+
+def test_an_interval_does_not_depend_on_numpy_s_global_stream_and_leaves_it_as_it_was() -> None:
+    pytest.importorskip("rliable")
+    import numpy as np
+
+    from quadcone_gym.benchmark.aggregate import iqm_interval
+
+    scores = [0.36, 0.08, 0.38, 0.1, 0.56]  # five distinct seeds: the bootstrap's percentiles move with its draws
+    found = set()
+    for seed in (1, 5):  # numpy's legacy global stream, which rliable's resampling reads
+        np.random.seed(seed)  # noqa: NPY002
+        # each call finds the global stream where the last one left it
+        found.update(iqm_interval(scores, 2000) for _ in range(3))
+        after = np.random.randint(2**31)  # noqa: NPY002
+        assert after == np.random.RandomState(seed).randint(2**31), "the caller's stream moved"
+    assert len(found) == 1, found

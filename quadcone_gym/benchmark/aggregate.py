@@ -2,7 +2,8 @@
 interquartile mean of each final figure and of the learning curve's success, with 95 % stratified bootstrap
 confidence intervals, as rliable computes them (``rliable.library.get_interval_estimates`` with
 ``rliable.metrics.aggregate_iqm``), beside every seed's figure. Each estimate has its own
-``numpy.random.RandomState(BOOTSTRAP_SEED)``, so the aggregate is a function of the recorded figures alone.
+``numpy.random.RandomState(BOOTSTRAP_SEED)`` and numpy's global stream seeded with it (which rliable's
+resampling reads), so the aggregate is a function of the recorded figures alone.
 
 Needs rliable (the ``benchmark`` extra).
 """
@@ -49,11 +50,19 @@ def iqm_interval(scores: Any, reps: int = REPS) -> tuple[float, float, float]:
     from rliable import library, metrics
 
     x = np.asarray(scores, dtype=np.float64).reshape(-1, 1)
-    with warnings.catch_warnings():  # arch warns that a RandomState will give way to a Generator
-        warnings.simplefilter("ignore", FutureWarning)
-        point, interval = library.get_interval_estimates(
-            {"x": x}, lambda s: np.array([metrics.aggregate_iqm(s)]), reps=reps,
-            random_state=np.random.RandomState(BOOTSTRAP_SEED))
+    # rliable's StratifiedBootstrap draws its resampling indices from numpy's global stream
+    # (np.random.choice in update_indices), not from the random_state it is given: the global stream is seeded
+    # for the call, and the caller's state is restored after it.
+    saved = np.random.get_state()  # noqa: NPY002 (the legacy global stream is what rliable reads)
+    np.random.seed(BOOTSTRAP_SEED)  # noqa: NPY002
+    try:
+        with warnings.catch_warnings():  # arch warns that a RandomState will give way to a Generator
+            warnings.simplefilter("ignore", FutureWarning)
+            point, interval = library.get_interval_estimates(
+                {"x": x}, lambda s: np.array([metrics.aggregate_iqm(s)]), reps=reps,
+                random_state=np.random.RandomState(BOOTSTRAP_SEED))
+    finally:
+        np.random.set_state(saved)  # noqa: NPY002
     return float(point["x"][0]), float(interval["x"][0, 0]), float(interval["x"][1, 0])
 
 
