@@ -52,12 +52,14 @@ from pathlib import Path
 from typing import Any
 
 __all__ = [
+    "POLICY_ALGORITHMS",
     "Artifact",
     "ArtifactError",
     "MissingPolicyError",
     "MissingStatisticsError",
     "SpaceMismatchError",
     "StatisticsMismatchError",
+    "algorithm_of",
     "UnreadableArtifactError",
     "atomic_write_bytes",
     "atomic_write_json",
@@ -373,6 +375,31 @@ def record_statistics(model_path: str | os.PathLike[str]) -> str:
     return digest
 
 
+#: The algorithm that saves a policy of each stable-baselines3 policy class (by the class's module and name);
+#: any other class (PPO's ActorCriticPolicy, `quadcone_gym.asymmetric`'s) is PPO's.
+POLICY_ALGORITHMS = {
+    ("stable_baselines3.sac.policies", "SACPolicy"): ("stable_baselines3", "SAC"),
+    ("stable_baselines3.td3.policies", "TD3Policy"): ("stable_baselines3", "TD3"),
+    ("sb3_contrib.tqc.policies", "TQCPolicy"): ("sb3_contrib", "TQC"),
+    ("sb3_contrib.common.recurrent.policies", "RecurrentActorCriticPolicy"): ("sb3_contrib", "RecurrentPPO"),
+}
+
+
+def algorithm_of(data: dict[str, Any]) -> Any:
+    """The stable-baselines3 (or sb3-contrib) algorithm class that saved a policy file, from the policy class
+    its ``data`` records (`POLICY_ALGORITHMS`; PPO for any other)."""
+    import importlib
+
+    cls = data.get("policy_class")
+    for klass in getattr(cls, "__mro__", ()):
+        found = POLICY_ALGORITHMS.get((klass.__module__, klass.__name__))
+        if found is not None:
+            return getattr(importlib.import_module(found[0]), found[1])
+    from stable_baselines3 import PPO
+
+    return PPO
+
+
 def load(model_path: str | os.PathLike[str], venv: Any, *, normalization: bool = True, training: bool = False,
          algorithm: Any = None, device: str = "cpu", custom_objects: dict[str, Any] | None = None,
          **kwargs: Any) -> Artifact:
@@ -382,13 +409,12 @@ def load(model_path: str | os.PathLike[str], venv: Any, *, normalization: bool =
     otherwise). With ``normalization`` (the default) the statistics ``stats_path(model_path)`` must
     exist (`MissingStatisticsError` otherwise); they wrap ``venv`` in a VecNormalize whose ``training``
     flag is set as given, and the model runs on it. ``normalization=False`` runs the policy on raw
-    observations, on purpose. ``algorithm`` defaults to PPO; the other keywords go to its ``load``.
+    observations, on purpose. ``algorithm`` defaults to the one that saved the file (`algorithm_of`); the other
+    keywords go to its ``load``.
     """
-    from stable_baselines3 import PPO
     from stable_baselines3.common.save_util import load_from_zip_file
     from stable_baselines3.common.vec_env import VecNormalize
 
-    algo = PPO if algorithm is None else algorithm
     path = Path(model_path)
     if not path.is_file():  # stable-baselines3 would try <path>.zip and name that
         raise MissingPolicyError(path)
@@ -400,6 +426,7 @@ def load(model_path: str | os.PathLike[str], venv: Any, *, normalization: bool =
         raise UnreadableArtifactError(path, "stable-baselines3 policy file", KeyError("data"))
     check_spaces(path, data["observation_space"], data["action_space"], venv.observation_space,
                  venv.action_space)
+    algo = algorithm_of(data) if algorithm is None else algorithm
     env = venv
     vn: Any = None
     stats: Path | None = None

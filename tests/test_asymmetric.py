@@ -172,7 +172,8 @@ def test_train_py_fills_actor_dim_and_writes_the_actor_beside_the_model(tmp_path
     hp.write_text(PRIVILEGED_YAML, encoding="utf-8")
     out = tmp_path / "run"
     subprocess.run([sys.executable, "train/train.py", "--hyperparams", str(hp), "--full-budget", "--out", str(out),
-                    "--eval-freq", "1024", "--eval-episodes", "1", "--tensorboard-log", "", "--no-progress-bar"],
+                    "--run-dir", str(out), "--eval-freq", "1024", "--eval-episodes", "1", "--tensorboard-log", "",
+                    "--no-progress-bar"],
                    cwd=ROOT, check=True, timeout=300)
     full = PPO.load(out / "model.zip")
     assert isinstance(full.policy, AsymmetricActorCriticPolicy) and full.policy.actor_dim == 70

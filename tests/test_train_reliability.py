@@ -233,3 +233,58 @@ def test_a_resumed_run_keeps_the_evaluations_of_its_kept_steps_on_the_original_s
     assert evaluations(out) == schedule(0, eval_freq, BUDGET)
     with np.load(out / "eval" / "evaluations.npz") as log:
         assert log["results"].shape == log["ep_lengths"].shape == (len(schedule(0, eval_freq, BUDGET)), 1)
+
+
+TINY_TQC_YAML = """\
+QuadCone-v0:
+  env_kwargs: {mode: rotor_loss}
+  n_envs: 2
+  n_timesteps: 2000
+  policy: MlpPolicy
+  learning_rate: 1.0e-3
+  buffer_size: 10000
+  learning_starts: 100
+  batch_size: 32
+  train_freq: 1
+  gradient_steps: 1
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  policy_kwargs: "dict(net_arch=[16, 16], n_critics=2, n_quantiles=5)"
+"""
+
+
+def test_an_off_policy_run_killed_after_a_checkpoint_resumes_with_its_replay_buffer(tmp_path: Path) -> None:
+    """--algo tqc: the checkpoint keeps the replay buffer beside it, the resumed run continues with every
+    transition collected up to that checkpoint, and the finished policy flies through PPOPolicy (its algorithm
+    read from the file) with SB3's own deterministic actions."""
+    from quadcone_gym.evaluation import PPOPolicy
+    from quadcone_gym.sb3 import QuadConeSB3VecEnv
+
+    hp = tmp_path / "tqc.yml"
+    hp.write_text(TINY_TQC_YAML)
+    out = tmp_path / "run"
+    command = [sys.executable, str(TRAIN), "--algo", "tqc", "--hyperparams", str(hp), "--timesteps", "2000",
+               "--out", str(out), "--run-dir", str(out), "--tensorboard-log", "", "--no-progress-bar",
+               "--eval-freq", "0", "--checkpoint-freq", "500"]
+    proc = subprocess.Popen(command, cwd=tmp_path, stderr=subprocess.DEVNULL)
+    stop_when(proc, signal.SIGKILL, lambda: (latest_save(out) or 0) >= 1000)
+    saved = latest_save(out)
+    assert saved is not None and saved < 2000
+    checkpoint = out / record(out)["latest_save"]["model"]
+    assert checkpoint.with_name(f"{checkpoint.stem}_replay_buffer.pkl").is_file()
+    assert len(list(out.rglob("*_replay_buffer.pkl"))) == 1  # only the latest save's
+    r = subprocess.run([sys.executable, str(TRAIN), "--resume", str(out), "--no-progress-bar"], cwd=tmp_path,
+                       timeout=300, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr[-3000:]
+    data = record(out)
+    assert data["algorithm"] == "tqc" and data["status"] == "finished"
+    assert data["num_timesteps_model"] == 2000
+    assert [s["status"] for s in data["segments"]] == ["killed", "finished"]
+    assert data["segments"][1]["replay_buffer"] == saved  # one transition per env step up to the checkpoint
+    assert not list(out.rglob("*_replay_buffer.pkl"))  # a finished run keeps none
+    policy = PPOPolicy(out / "model.zip", env_kwargs={"mode": "rotor_loss"})
+    assert type(policy.model).__name__ == "TQC"
+    env = QuadConeSB3VecEnv(3, mode="rotor_loss")
+    env.seed(7)
+    obs = env.reset()
+    expected, _ = policy.model.predict(policy.vecnormalize.normalize_obs(obs), deterministic=True)
+    np.testing.assert_allclose(policy.actions(obs), expected, atol=1e-5)

@@ -1,4 +1,8 @@
-"""Train a PPO policy (stable-baselines3) to hover ``QuadCone-v0`` or ``QuadCone-v1``.
+"""Train a policy (stable-baselines3's PPO by default) on quadcone-gym's envs.
+
+``--algo`` picks the algorithm by rl-zoo3's name: ``ppo`` (the default), ``sac``, ``td3``, ``tqc`` (sb3-contrib)
+or ``ppo_lstm`` (sb3-contrib's RecurrentPPO); the YAML's keys are its arguments, as rl-zoo3 reads them
+(``noise_type``/``noise_std`` for TD3's exploration noise). ``training.json`` records the ``algorithm``.
 
 Hyperparameters come from an rl-zoo3-style YAML file (default ``train/hyperparams/<mode>.yml``): its
 top-level key is the env id (``--env`` picks one when the file has several), and its ``env_kwargs`` are
@@ -24,15 +28,18 @@ previous file). Written to ``--out``:
   hyperparameters, step counts, wall time, ``status`` (``running``, ``interrupted`` or ``finished``),
   the latest save; for a fine-tuned model the whole chain of commands, for a resumed run each segment.
 
-Under ``--run-dir``: ``checkpoints/ppo_<mode>_<steps>_steps.zip`` with
-``checkpoints/ppo_<mode>_vecnormalize_<steps>_steps.pkl``, taken between rollouts (after an update) once
+Under ``--run-dir``: ``checkpoints/<algo>_<mode>_<steps>_steps.zip`` with
+``checkpoints/<algo>_<mode>_vecnormalize_<steps>_steps.pkl``, taken between rollouts (after an update) once
 every ``--checkpoint-freq`` steps and at the end, and the periodic evaluation's ``eval/evaluations.npz``,
 also between rollouts, once every ``--eval-freq`` steps and at the end
 (`quadcone_gym.training.ppo.RolloutEvalCallback`).
 
-PPO collects whole rollouts of ``n_steps x n_envs`` steps: the budget (``--timesteps`` or ``n_timesteps``) is
-rounded up to them and trained exactly, so that the learning-rate and clip-range schedules end at the last
-update; ``training.json`` records ``timesteps`` as given, ``rollout_timesteps`` and ``target_timesteps``.
+PPO collects whole rollouts of ``n_steps x n_envs`` steps (an off-policy algorithm: ``train_freq x n_envs``):
+the budget (``--timesteps`` or ``n_timesteps``) is rounded up to them and trained exactly, so that the
+learning-rate and clip-range schedules end at the last update; ``training.json`` records ``timesteps`` as
+given, ``rollout_timesteps`` and ``target_timesteps``. An off-policy run writes its replay buffer beside each
+save (``<name>_replay_buffer.pkl``, the latest save's only; a finished run keeps none), and a resumed run
+continues with it (the segment's ``replay_buffer``: the transitions it held).
 
 A folder that holds a run is never written over: ``--out`` with a ``training.json``, a model or statistics (or
 a ``--run-dir`` with checkpoints or an evaluation log) is refused with one line naming the run and its status;

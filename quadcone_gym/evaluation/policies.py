@@ -57,17 +57,20 @@ def rowwise_linear(x: Any, layer: Any) -> Any:
 
 
 class PPOPolicy:
-    """A saved SB3 PPO model as a deterministic obs -> action function.
+    """A saved SB3 PPO model as a deterministic obs -> action function; also the MLP actor of a saved SAC, TD3
+    or TQC model (`artifacts.algorithm_of` tells which saved the file).
 
     Its statistics must be where `vecnormalize_path` puts them (`artifacts.MissingStatisticsError`
     otherwise) unless ``normalization=False``; its spaces must be those of the env made with
     ``env_kwargs`` (default: QuadCone-v0's; `artifacts.SpaceMismatchError`).
 
-    The action is SB3's deterministic action (the Gaussian mean of the actor network, clipped into the
-    action space), computed with `rowwise_linear` so that a batch of observations gives bitwise the
-    actions of its rows one at a time. It equals ``model.predict(x, deterministic=True)`` up to float32
-    rounding (a few 1e-7). ``rowwise=False`` uses the layers' own matrix products (25x faster on 100 rows;
-    the same batch gives the same actions, but its rows differ from one-at-a-time in the last bits)."""
+    The action is SB3's deterministic action (PPO: the Gaussian mean of the actor network, clipped into the
+    action space; SAC and TQC: the tanh of the actor's mean; TD3: its actor's output; the last three rescaled
+    from [-1, 1] to the action space, as SB3 does), computed with `rowwise_linear` so that a batch of
+    observations gives bitwise the actions of its rows one at a time. It equals
+    ``model.predict(x, deterministic=True)`` up to float32 rounding (a few 1e-7). ``rowwise=False`` uses the
+    layers' own matrix products (25x faster on 100 rows; the same batch gives the same actions, but its rows
+    differ from one-at-a-time in the last bits)."""
 
     def __init__(self, model_path: Path, normalization: bool = True, env_kwargs: dict[str, Any] | None = None,
                  rowwise: bool = True) -> None:
@@ -94,11 +97,23 @@ class PPOPolicy:
     def use(self, model: Any, vecnormalize: Any) -> None:
         self.model = model
         self.vecnormalize: Any = vecnormalize
+        import torch
+
         policy = self.model.policy
-        self.layers = [*policy.mlp_extractor.policy_net, policy.action_net]
+        actor = getattr(policy, "actor", None)
         space = self.model.action_space
         self.low = np.asarray(space.low, dtype=np.float32)
         self.high = np.asarray(space.high, dtype=np.float32)
+        self.squashed = actor is not None
+        if actor is None:
+            if not hasattr(policy, "mlp_extractor") or getattr(policy, "lstm_actor", None) is not None:
+                raise TypeError(f"PPOPolicy flies an MLP policy (PPO, SAC, TD3, TQC), not a "
+                                f"{type(policy).__name__}; use SB3Policy for it")
+            self.layers = [*policy.mlp_extractor.policy_net, policy.action_net]
+        elif hasattr(actor, "latent_pi"):  # SAC, TQC: a squashed Gaussian, whose mean is tanh(mu(latent))
+            self.layers = [*actor.latent_pi, actor.mu, torch.nn.Tanh()]
+        else:  # TD3: mu ends in its own tanh
+            self.layers = [*actor.mu]
 
     def actions(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
         """Deterministic actions for a batch of raw observations, shape (K, 35) -> (K, 8)."""
@@ -109,7 +124,10 @@ class PPOPolicy:
             h = torch.as_tensor(np.asarray(x)).float()
             for layer in self.layers:
                 h = rowwise_linear(h, layer) if self.rowwise and isinstance(layer, torch.nn.Linear) else layer(h)
-        return np.clip(h.numpy(), self.low, self.high).astype(np.float32)
+        a = h.numpy()
+        if self.squashed:  # SB3's unscale_action from [-1, 1]
+            a = self.low + 0.5 * (a + 1.0) * (self.high - self.low)
+        return np.clip(a, self.low, self.high).astype(np.float32)
 
     def __call__(self, obs: NDArray[np.float32], env: gym.Env[Any, Any]) -> NDArray[np.float32]:
         return self.actions(obs[None, :])[0]

@@ -30,7 +30,7 @@ from ..sb3 import QuadConeSB3VecEnv
 from .records import RunRecord
 
 __all__ = ["MAX_EPISODE_STEPS", "RolloutEvalCallback", "RunSaver", "SaveBestCallback", "env_settings",
-           "make_vec_env", "next_due", "train_and_save"]
+           "make_vec_env", "next_due", "replay_buffer_path", "train_and_save"]
 
 MAX_EPISODE_STEPS = _core.EPISODE_STEPS
 
@@ -59,6 +59,12 @@ def make_vec_env(env_id: str, env_kwargs: dict[str, Any], n_envs: int, seed: int
     return VecMonitor(venv)
 
 
+def replay_buffer_path(model_path: Path) -> Path:
+    """Where an off-policy save keeps its replay buffer, which a resumed run continues with: beside the policy,
+    ``<name>_replay_buffer.pkl``."""
+    return model_path.with_name(f"{model_path.stem}_replay_buffer.pkl")
+
+
 def next_due(start: int, freq: int, steps: int) -> int:
     """The first multiple of ``freq`` steps from ``start`` after ``steps``: when a periodic save or evaluation
     is next due (it happens at the first update boundary at or after it)."""
@@ -72,10 +78,12 @@ class RunSaver(BaseCallback):
     statistics are one consistent state: a checkpoint is written then when one is due. The statistics and
     step count are also remembered there, so that a stop in the middle of the next rollout saves that
     state: the steps collected since are dropped, since the update they would feed has not happened.
+    With ``replay_buffer`` (an off-policy algorithm) each save also writes the replay buffer beside it
+    (`replay_buffer_path`), for a resumed run to continue with; only the latest save's buffer is kept.
     """
 
     def __init__(self, record: RunRecord, out: Path, checkpoint_dir: Path, prefix: str, start: int,
-                 freq: int, started: float) -> None:
+                 freq: int, started: float, replay_buffer: bool = False) -> None:
         super().__init__()
         self.record = record
         self.out = out
@@ -84,6 +92,7 @@ class RunSaver(BaseCallback):
         self.start = start
         self.freq = freq
         self.started = started
+        self.replay_buffer = replay_buffer
         self.signal: int | None = None
         self.stopped = False
         self.boundary_steps: int | None = None
@@ -118,7 +127,18 @@ class RunSaver(BaseCallback):
         self.saved(path, steps)
 
     def saved(self, path: Path, steps: int, **fields: Any) -> None:
-        """Records the latest save (and this segment's progress) in training.json."""
+        """Writes the replay buffer of the save ``path`` (off-policy) and records the latest save (and this
+        segment's progress) in training.json."""
+        if self.replay_buffer:  # a finished run keeps none: nothing resumes it
+            buffer = None if fields.get("status") == "finished" else replay_buffer_path(path)
+            if buffer is not None:  # staged and renamed, so that a kill mid-write leaves no cut buffer
+                staged = buffer.with_name(f".{buffer.stem}.partial.pkl")
+                self.model.save_replay_buffer(staged)  # type: ignore[attr-defined]
+                os.replace(staged, buffer)
+            for folder in {self.out, self.checkpoint_dir}:  # the earlier saves' (this segment's or before)
+                for old in folder.glob("*_replay_buffer.pkl"):
+                    if old != buffer:
+                        old.unlink(missing_ok=True)
         self.record.segment.update(end_timesteps=steps, wall_time_s=round(time.time() - self.started, 1))
         self.record.update(latest_save={"model": os.path.relpath(path, self.out), "num_timesteps": steps},
                            num_timesteps_model=steps, **fields)
@@ -229,7 +249,7 @@ def train_and_save(model: Any, callback: CallbackList, saver: RunSaver, record: 
     if model.num_timesteps < target:
         try:
             model.learn(total_timesteps=target - model.num_timesteps, callback=callback,
-                        progress_bar=not args.no_progress_bar, tb_log_name=f"ppo_{mode}",
+                        progress_bar=not args.no_progress_bar, tb_log_name=saver.prefix,
                         reset_num_timesteps=fresh)
         except KeyboardInterrupt:  # a second Ctrl-C: stop now, keep the latest save
             record.segment.update(status="stopped", wall_time_s=round(time.time() - saver.started, 1))

@@ -20,27 +20,37 @@ from typing import Any
 
 import numpy as np
 import torch
-from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 import quadcone_gym
 
 from .. import _core, artifacts
-from .._cli import ArgumentParser, env_kwargs_error, file_error, output_dir, parse_env_kwargs
+from .._cli import ArgumentParser, env_kwargs_error, file_error, one_line, output_dir, parse_env_kwargs
 from ..asymmetric import AsymmetricActorCriticPolicy
 from ..protocol import check_seed_range, segment_seed
 from .hyperparams import (
+    ALGORITHMS,
     ENV_IDS,
+    OFF_POLICY,
+    algorithm_arguments,
+    algorithm_class,
     hyperparams_record,
     integer_hyperparam,
     load_entry,
     policy_class,
-    ppo_arguments,
     vec_env_wrappers,
     yaml_callbacks,
 )
-from .ppo import RolloutEvalCallback, RunSaver, SaveBestCallback, env_settings, make_vec_env, train_and_save
+from .ppo import (
+    RolloutEvalCallback,
+    RunSaver,
+    SaveBestCallback,
+    env_settings,
+    make_vec_env,
+    replay_buffer_path,
+    train_and_save,
+)
 from .records import RunRecord, default_run_dir, existing_run, run_files
 
 __all__ = ["RESUME_OPTIONS", "TRAIN_DIR", "build_parser", "main", "resume_arguments"]
@@ -49,15 +59,22 @@ __all__ = ["RESUME_OPTIONS", "TRAIN_DIR", "build_parser", "main", "resume_argume
 ROOT = Path(__file__).resolve().parents[2]
 TRAIN_DIR = ROOT / "train"
 MODES = tuple(_core.MODES)
+#: Hyperparameters a fine-tuned model takes from the YAML (those without a schedule in the saved model).
+FINE_TUNED = ("learning_rate", "clip_range", "ent_coef", "gamma", "gae_lambda", "n_epochs", "batch_size", "n_steps",
+              "vf_coef", "max_grad_norm", "tau", "gradient_steps", "train_freq", "learning_starts",
+              "target_policy_noise", "target_noise_clip", "policy_delay", "top_quantiles_to_drop_per_net")
 #: Options that may accompany --resume: they concern this process, not the run.
 RESUME_OPTIONS = ("--resume", "--no-progress-bar", "--verbose", "--torch-threads", "--device")
 
 
 def build_parser() -> argparse.ArgumentParser:
     p = ArgumentParser(
-        description="Train PPO (stable-baselines3) on QuadCone-v0 or QuadCone-v1.",
+        description="Train a stable-baselines3 policy (PPO by default) on one of quadcone-gym's envs.",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
+    p.add_argument("--algo", choices=tuple(ALGORITHMS), default="ppo",
+                   help="algorithm, by rl-zoo3's name (ppo_lstm: sb3-contrib's RecurrentPPO); the YAML's keys "
+                        "are its arguments")
     p.add_argument("--mode", choices=MODES, default=None,
                    help="environment mode, over the YAML's env_kwargs (default: the YAML's)")
     p.add_argument("--hyperparams", type=Path, default=None,
@@ -69,7 +86,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="env keyword arguments over the YAML's env_kwargs and --mode (values are YAML)")
     p.add_argument("--timesteps", type=int, default=20_000,
                    help="environment steps to train (a short demo budget; see --full-budget), rounded up to "
-                        "whole rollouts of n_steps x n_envs steps, as PPO collects them (training.json: "
+                        "whole rollouts of n_steps x n_envs steps, as PPO collects them (an off-policy "
+                        "algorithm's: train_freq x n_envs) (training.json: "
                         "timesteps as given, rollout_timesteps, and target_timesteps, the step count trained to)")
     p.add_argument("--full-budget", action="store_true",
                    help="train for the YAML n_timesteps instead of --timesteps (rounded up the same way)")
@@ -196,11 +214,15 @@ def main(argv: list[str] | None = None) -> int:
     try:
         n_envs = int(args.n_envs or integer_hyperparam(hp, "n_envs", 8))
         total = integer_hyperparam(hp, "n_timesteps", 0) if args.full_budget else int(args.timesteps)
-        ppo_kwargs, normalize, norm_kwargs = ppo_arguments(hp, n_envs)
+        algo_kwargs, normalize, norm_kwargs = algorithm_arguments(args.algo, hp, n_envs, _core.ACT_LEN)
     except ValueError as exc:
         parser.error(f"--hyperparams {hp_path}: {exc}")
-    # PPO collects whole rollouts: the budget is rounded up to them, and the run trains exactly that.
-    rollout = int(ppo_kwargs["n_steps"]) * n_envs
+    off_policy = args.algo in OFF_POLICY
+    cls = algorithm_class(args.algo)
+    gamma = float(algo_kwargs.get("gamma", 0.99))
+    # Training collects whole rollouts (PPO: n_steps of every env; an off-policy algorithm: train_freq steps of
+    # every env): the budget is rounded up to them, and the run trains exactly that.
+    rollout = int(algo_kwargs.get("train_freq", 1) if off_policy else algo_kwargs["n_steps"]) * n_envs
     budget = -(-total // rollout) * rollout
     if args.eval_freq is None:
         args.eval_freq = min(50_000, max(total // 5, n_envs))
@@ -241,16 +263,15 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if latest is not None:
             # Resuming: the save carries the run's own hyperparameters and schedules.
-            loaded = artifacts.load(out / latest["model"], env, normalization=normalize, training=True, **load_kw)
+            loaded = artifacts.load(out / latest["model"], env, normalization=normalize, training=True,
+                                    algorithm=cls, **load_kw)
         elif args.init_model is not None:
             # Fine-tuning: keep the loaded networks, take the schedule-free hyperparameters from the YAML.
-            custom: dict[str, Any] = {k: ppo_kwargs[k] for k in (
-                "learning_rate", "clip_range", "ent_coef", "gamma", "gae_lambda", "n_epochs", "batch_size",
-                "n_steps", "vf_coef", "max_grad_norm") if k in ppo_kwargs}
+            custom: dict[str, Any] = {k: algo_kwargs[k] for k in FINE_TUNED if k in algo_kwargs}
             if normalize and args.fresh_statistics:
-                env = VecNormalize(env, gamma=float(ppo_kwargs.get("gamma", 0.99)), **norm_kwargs)
+                env = VecNormalize(env, gamma=gamma, **norm_kwargs)
             loaded = artifacts.load(args.init_model, env, normalization=normalize and not args.fresh_statistics,
-                                    training=True, custom_objects=custom, **load_kw)
+                                    training=True, algorithm=cls, custom_objects=custom, **load_kw)
         else:
             loaded = None
     except artifacts.MissingPolicyError as exc:
@@ -263,25 +284,38 @@ def main(argv: list[str] | None = None) -> int:
         file_error(parser, f"{exc}; {hint}")
     except artifacts.ArtifactError as exc:
         file_error(parser, str(exc))
+    resumed_transitions: int | None = None
     if loaded is not None:
         model = loaded.model
         model.set_random_seed(seed)
+        if latest is not None and off_policy:
+            buffer = replay_buffer_path(out / latest["model"])
+            try:
+                model.load_replay_buffer(buffer)
+                resumed_transitions = int(model.replay_buffer.size()) * n_envs
+            except Exception as exc:  # missing, or cut by a kill of an older version: resume without it
+                print(f"warning: could not read the replay buffer {buffer} of the latest save "
+                      f"({one_line(str(exc))}); the resumed run starts with an empty one", file=sys.stderr)
+                resumed_transitions = 0
     else:
         if normalize:
-            env = VecNormalize(env, gamma=float(ppo_kwargs.get("gamma", 0.99)), **norm_kwargs)
+            env = VecNormalize(env, gamma=gamma, **norm_kwargs)
         if isinstance(policy, type) and issubclass(policy, AsymmetricActorCriticPolicy) \
                 and getattr(env, "actor_dim", None) is None:
             parser.error(f"--hyperparams {hp_path}: policy {policy.__name__} needs "
                          "quadcone_gym.asymmetric.PrivilegedObservation among the vec_env_wrapper entries")
+        if args.algo != "ppo" and isinstance(policy, type) and issubclass(policy, AsymmetricActorCriticPolicy):
+            parser.error(f"--hyperparams {hp_path}: policy {policy.__name__} is PPO's (--algo ppo), not "
+                         f"{args.algo}'s")
         try:
             if isinstance(policy, type) and issubclass(policy, AsymmetricActorCriticPolicy):
                 # The actor reads the env's own observation, ahead of what PrivilegedObservation appends.
-                ppo_kwargs["policy_kwargs"] = {"actor_dim": getattr(env, "actor_dim", None),
-                                               **ppo_kwargs["policy_kwargs"]}
-            model = PPO(policy, env, seed=seed, device=args.device,
-                        tensorboard_log=tb_log, verbose=args.verbose, **ppo_kwargs)
+                algo_kwargs["policy_kwargs"] = {"actor_dim": getattr(env, "actor_dim", None),
+                                                **algo_kwargs["policy_kwargs"]}
+            model = cls(policy, env, seed=seed, device=args.device,
+                        tensorboard_log=tb_log, verbose=args.verbose, **algo_kwargs)
         except (AssertionError, TypeError, ValueError) as exc:  # stable-baselines3 checks them by assertions
-            parser.error(f"--hyperparams {hp_path}: stable-baselines3's PPO refuses them ({exc})")
+            parser.error(f"--hyperparams {hp_path}: {cls.__name__} refuses them ({exc})")
 
     command = " ".join(shlex.quote(a) for a in [sys.executable.split("/")[-1], sys.argv[0], *argv])
     start_steps = int(model.num_timesteps)
@@ -300,6 +334,7 @@ def main(argv: list[str] | None = None) -> int:
             "command": command,
             "argv": argv,
             "cwd": os.getcwd(),
+            "algorithm": args.algo,
             "env_id": env_id,
             "env_kwargs": env_kwargs,
             "mode": mode,
@@ -330,7 +365,8 @@ def main(argv: list[str] | None = None) -> int:
         data["status"] = "running"
     data["segments"].append({"command": command, "status": "running", "seed": seed,
                              "resumed_from": latest, "start_timesteps": start_steps,
-                             "end_timesteps": start_steps, "wall_time_s": 0.0})
+                             "end_timesteps": start_steps, "wall_time_s": 0.0,
+                             **({} if resumed_transitions is None else {"replay_buffer": resumed_transitions})})
     record = RunRecord(out / "training.json", data)
     record.update(torch_threads=args.torch_threads, cpu_count=os.cpu_count(), platform=platform.platform(),
                   versions={"quadcone_gym": quadcone_gym.__version__, "torch": torch.__version__,
@@ -338,8 +374,8 @@ def main(argv: list[str] | None = None) -> int:
                             "numpy": np.__version__})
     target = int(data["target_timesteps"])
 
-    saver = RunSaver(record, out, run_dir / "checkpoints", f"ppo_{mode}", int(data["start_timesteps"]),
-                     args.checkpoint_freq, started)
+    saver = RunSaver(record, out, run_dir / "checkpoints", f"{args.algo}_{mode}", int(data["start_timesteps"]),
+                     args.checkpoint_freq, started, replay_buffer=off_policy)
     callbacks: list[BaseCallback] = [*yaml_cbs, saver]
     evaluation: RolloutEvalCallback | None = None
     if args.eval_freq > 0:
@@ -348,7 +384,7 @@ def main(argv: list[str] | None = None) -> int:
         eval_env: VecEnv = make_vec_env(env_id, env_kwargs, 1, args.eval_seed, wrappers)
         if normalize:
             eval_env = VecNormalize(eval_env, training=False, norm_reward=False,
-                                    gamma=float(ppo_kwargs.get("gamma", 0.99)))
+                                    gamma=gamma)
         eval_dir = run_dir / "eval"
         evaluation = RolloutEvalCallback(
             eval_env, start=int(data["start_timesteps"]), freq=args.eval_freq, n_eval_episodes=args.eval_episodes,
