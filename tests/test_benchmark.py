@@ -225,6 +225,7 @@ def test_a_tiny_suite_killed_mid_cell_resumes_and_aggregates_as_rliable_does(tmp
         for metric in ("success_rate", "return_mean", "pos_rms_mean"):
             per_seed = [records[(algo, s)]["final"][metric] for s in (0, 100)]
             assert entry["final"][metric]["per_seed"] == per_seed
+            np.random.seed(0)  # noqa: NPY002  (rliable's resampling draws from the global stream)
             point, interval = library.get_interval_estimates(
                 {"x": np.array(per_seed).reshape(-1, 1)}, lambda x: np.array([metrics.aggregate_iqm(x)]),
                 reps=REPS, random_state=np.random.RandomState(0))
@@ -360,7 +361,6 @@ def test_a_record_names_the_commit_its_run_loaded() -> None:
 
 def test_an_interval_does_not_depend_on_numpy_s_global_stream_and_leaves_it_as_it_was() -> None:
     pytest.importorskip("rliable")
-    import numpy as np
 
     from quadcone_gym.benchmark.aggregate import iqm_interval
 
