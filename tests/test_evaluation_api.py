@@ -99,3 +99,31 @@ def test_the_onnx_export_flies_like_the_sb3_model(tmp_path: Path, sb3_result: Ev
         assert mine.pos_rms == pytest.approx(ref.pos_rms, rel=2e-2)
         assert mine.max_tilt == pytest.approx(ref.max_tilt, abs=0.1)
     assert asdict(result.episodes[0]).keys() == asdict(sb3_result.episodes[0]).keys()
+
+
+def test_the_tilt_is_the_true_attitude_s_not_the_sensed_one() -> None:
+    """``max_tilt`` and ``track_tilt`` measure the vehicle, not its sensors: the open-loop inputs do not read
+    the observation, so their episodes are the same with the attitude sensed to 1e-12 rad and with 0.1 rad of
+    noise and bias on it (the same returns; a part that is on draws the same numbers whatever its size), and so
+    must their tilts be, by the batched runner and the one-env loop alike. The sensed attitude's tilt would be
+    degrees off."""
+    import gymnasium as gym
+
+    from quadcone_gym.evaluation.runner import run_episode, tilt_deg
+
+    seeds = [1000, 1001, 1002]
+    base = {"mode": "healthy", "terminate_distance": 100.0, "gust_max": 0.0}
+    exact = evaluate("open_loop", "QuadConeTrack-v1", seeds, noise_attitude=1e-12, bias_attitude=1e-12, **base)
+    noisy = evaluate("open_loop", "QuadConeTrack-v1", seeds, noise_attitude=0.1, bias_attitude=0.1, **base)
+    assert [e.ret for e in noisy.episodes] == [e.ret for e in exact.episodes]
+    assert [e.max_tilt for e in noisy.episodes] == [e.max_tilt for e in exact.episodes]
+    assert [e.track_tilt for e in noisy.episodes] == [e.track_tilt for e in exact.episodes]
+    env = gym.make("QuadConeTrack-v1", noise_attitude=0.1, bias_attitude=0.1, **base)
+    one = run_episode(env, lambda obs, e: e.unwrapped.open_loop_action(), seeds[0])
+    assert (one.max_tilt, one.track_tilt) == (noisy.episodes[0].max_tilt, noisy.episodes[0].track_tilt)
+    obs, _ = env.reset(seed=seeds[0])
+    sensed = [tilt_deg(obs)]
+    for _ in range(200):
+        obs, *_ = env.step(env.unwrapped.open_loop_action())
+        sensed.append(tilt_deg(obs))
+    assert max(sensed) > one.max_tilt + 5.0  # what the observation would have reported

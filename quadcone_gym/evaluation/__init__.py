@@ -65,6 +65,7 @@ from .runner import (
     evaluate_batched,
     evaluate_mode,
     run_episode,
+    state_tilt_deg,
     summarize,
     tilt_deg,
 )
@@ -100,6 +101,7 @@ __all__ = [
     "rowwise_linear",
     "run_episode",
     "seed_span",
+    "state_tilt_deg",
     "summarize",
     "tilt_deg",
     "vecnormalize_path",

@@ -9,7 +9,8 @@ other (`PPOPolicy` with ``rowwise=True``, the open-loop inputs) every record is 
 
 Per episode: ``ret`` (sum of the env's reward), ``survived`` (reached the time limit without termination),
 ``success`` (`protocol.is_success`), ``pos_rms`` (RMS of the distances to the target at the reset and after
-every step, m), ``max_tilt`` (largest angle between body Z and world Z, deg, from ``obs[14]``), ``steps``,
+every step, m), ``max_tilt`` (largest angle between body Z and world Z, deg, of the true attitude: the
+simulator's state, not the sensed and possibly delayed observation, `state_tilt_deg`), ``steps``,
 ``max_distance``, ``fault_time`` and ``action_rate``. With the tracking task (``QuadConeTrack-v1``) the distances
 are to the reference r(t): ``pos_rms`` and ``max_distance`` are EVALUATION.md's ``track_rms`` and ``track_max``,
 and ``track_tilt`` is the largest tilt from t = 2 s on (`TRACK_SETTLE`), after the start's own tilt has settled.
@@ -37,10 +38,13 @@ from ..protocol import ENV_ID, PROTOCOL_SEEDS, is_success
 from .policies import NAMED_POLICIES, Policy, as_policy, load_policy
 
 __all__ = ["COS_TILT_INDEX", "TRACK_SETTLE", "Episode", "Evaluation", "Trace", "episode_dict", "evaluate",
-           "evaluate_batched", "evaluate_mode", "run_episode", "summarize", "tilt_deg"]
+           "evaluate_batched", "evaluate_mode", "run_episode", "state_cos_tilt", "state_tilt_deg", "summarize",
+           "tilt_deg"]
 
 #: The (3, 3) entry of the row-major body-to-world rotation matrix in the observation: cos of the tilt.
 COS_TILT_INDEX = observation_index("rotation") + 8
+#: Where the simulator state holds the attitude quaternion (w, x, y, z).
+_QUAT = _core.STATE_FIELDS["quaternion"][0]
 #: The tracking task's ``track_tilt`` is the largest tilt from this instant on [s] (EVALUATION.md).
 TRACK_SETTLE = 2.0
 
@@ -98,8 +102,25 @@ class Trace:
 
 
 def tilt_deg(obs: NDArray[np.float32]) -> float:
-    """Angle between body Z and world Z (deg) from the observation's rotation matrix."""
+    """Angle between body Z and world Z (deg) from the observation's rotation matrix: the sensed attitude, with
+    v1's sensor noise and delays in it (the evaluation's records use the true one, `state_tilt_deg`)."""
     return math.degrees(math.acos(max(-1.0, min(1.0, float(obs[COS_TILT_INDEX])))))
+
+
+def state_cos_tilt(states: NDArray[np.float64]) -> NDArray[np.float64]:
+    """cos of the angle between body Z and world Z of simulator states (``(..., 25)``, `STATE_FIELDS`): the
+    (3, 3) entry of the rotation of the unit quaternion (w, x, y, z), 1 − 2(x² + y²)."""
+    q = np.asarray(states, dtype=np.float64)[..., _QUAT:_QUAT + 4]
+    return np.asarray(1.0 - 2.0 * (q[..., 1] ** 2 + q[..., 2] ** 2) / (q**2).sum(axis=-1))
+
+
+def state_tilt_deg(state: NDArray[np.float64]) -> float:
+    """The true tilt of one simulator state (deg): the angle between body Z and world Z."""
+    return _tilt_of_cos(float(state_cos_tilt(state)))
+
+
+def _tilt_of_cos(cos: float) -> float:
+    return math.degrees(math.acos(max(-1.0, min(1.0, cos))))
 
 
 def episode_record(seed: int, ret: float, survived: bool, distances: NDArray[np.float64], max_tilt: float,
@@ -122,8 +143,9 @@ def episode_record(seed: int, ret: float, survived: bool, distances: NDArray[np.
 def run_episode(env: gym.Env[Any, Any], policy: StepPolicy, seed: int, trace: Trace | None = None) -> Episode:
     """Flies one episode from ``env.reset(seed=seed)`` and records it (``policy(obs, env)`` at every step)."""
     obs, info = env.reset(seed=seed)
+    vehicle: Any = env.unwrapped  # the true state, which the tilt is measured on
     distances = [float(info["distance"])]
-    tilts = [tilt_deg(obs)]
+    tilts = [state_tilt_deg(vehicle.state())]
     if trace is not None:
         trace.time.append(float(info["time"]))
         trace.distance.append(distances[-1])
@@ -143,7 +165,7 @@ def run_episode(env: gym.Env[Any, Any], policy: StepPolicy, seed: int, trace: Tr
         ret += float(reward)
         steps += 1
         distances.append(float(info["distance"]))
-        tilts.append(tilt_deg(obs))
+        tilts.append(state_tilt_deg(vehicle.state()))
         if trace is not None:
             trace.time.append(float(info["time"]))
             trace.distance.append(distances[-1])
@@ -202,10 +224,12 @@ def evaluate_batched(mode: str | None, policy: Policy, seeds: list[int], trace_s
                         **kwargs)
     obs, info = envs.reset(seed=list(seeds))  # type: ignore[arg-type]  # one seed per sub-env
     limit = _core.EPISODE_STEPS
+    vehicles: Any = envs.unwrapped
+    core = vehicles._core  # the true states, which the tilt is measured on
     distances = np.zeros((k, limit + 1))
-    cos_tilt = np.ones((k, limit + 1), dtype=np.float32)
+    cos_tilt = np.ones((k, limit + 1))
     distances[:, 0] = info["distance"]
-    cos_tilt[:, 0] = obs[:, COS_TILT_INDEX]
+    cos_tilt[:, 0] = state_cos_tilt(core.states())
     tracking = is_tracking(envs)
     landings: list[str | None] = [None] * k
     touchdowns: list[dict[str, float] | None] = [None] * k
@@ -216,15 +240,15 @@ def evaluate_batched(mode: str | None, policy: Policy, seeds: list[int], trace_s
     fault_times = np.full(k, np.nan)
     traced = {i: Trace() for i, s in enumerate(seeds) if s in trace_seeds}
 
-    def record_traces(info: dict[str, Any], obs: NDArray[np.float32], live: NDArray[np.bool_]) -> None:
+    def record_traces(info: dict[str, Any], cos: NDArray[np.float64], live: NDArray[np.bool_]) -> None:
         for i, tr in traced.items():
             if live[i]:
                 tr.time.append(float(info["time"][i]))
                 tr.distance.append(float(info["distance"][i]))
-                tr.tilt.append(tilt_deg(obs[i]))
+                tr.tilt.append(_tilt_of_cos(float(cos[i])))
                 tr.rates.append([float(v) for v in info["applied_rates"][i]])
 
-    record_traces(info, obs, ~done)
+    record_traces(info, cos_tilt[:, 0], ~done)
     prev: NDArray[np.float32] | None = None
     action_change = np.zeros(k)
     while not done.all():
@@ -238,8 +262,9 @@ def evaluate_batched(mode: str | None, policy: Policy, seeds: list[int], trace_s
         steps[live] += 1
         rows = np.flatnonzero(live)
         distances[rows, steps[rows]] = info["distance"][rows]
-        cos_tilt[rows, steps[rows]] = obs[rows, COS_TILT_INDEX]
-        record_traces(info, obs, live)
+        cos = state_cos_tilt(core.states())
+        cos_tilt[rows, steps[rows]] = cos[rows]
+        record_traces(info, cos, live)
         ended = live & (terminated | truncated)
         survived[ended] = truncated[ended] & ~terminated[ended]
         fault_times[ended] = info["fault_time"][ended]
@@ -252,9 +277,9 @@ def evaluate_batched(mode: str | None, policy: Policy, seeds: list[int], trace_s
     settle = settle_step(envs)
     envs.close()
 
-    def largest_tilt(cos: NDArray[np.float32]) -> float:
-        # tilt_deg decreases with cos tilt: the largest tilt is that of the smallest cos tilt.
-        return tilt_deg(np.array([0.0] * COS_TILT_INDEX + [cos.min()], dtype=np.float32))
+    def largest_tilt(cos: NDArray[np.float64]) -> float:
+        # The tilt decreases with its cos: the largest tilt is that of the smallest cos.
+        return _tilt_of_cos(float(cos.min()))
 
     episodes = []
     for i, seed in enumerate(seeds):
