@@ -59,3 +59,26 @@ def test_train_py_trains_on_from_the_widened_policy(widened: Path, tmp_path: Pat
     record = json.loads((tmp_path / "run" / "training.json").read_text())
     assert record["commands"][-2].startswith("python -m quadcone_gym.training.widen")
     assert (tmp_path / "run" / "model.zip").is_file()
+
+
+def test_the_task_s_preview_can_be_chosen_when_widening(tmp_path: Path) -> None:
+    """--env-kwargs sets the task's observation keywords (here one preview instant instead of the default two):
+    the widened policy reads that observation and still flies as the hover policy on the shared columns; a
+    keyword that is not an observation keyword is refused, naming the allowed ones."""
+    preview = {"reference_preview": [0.5]}
+    path = widen(ROOT / SUITE_MODELS["robust"], tmp_path / "w", "QuadConeTrack-v1", preview)
+    kwargs = {"preset": "v1", "task": "track", "action_history": 4, **preview}
+    wide = PPOPolicy(path, env_kwargs=kwargs)
+    assert wide.model.observation_space.shape == (76,)  # the default's 79 less one preview instant (3 entries)
+    hover = ColumnsPolicy(PPOPolicy(ROOT / SUITE_MODELS["robust"], env_kwargs={"preset": "v1", "action_history": 4}),
+                          shared_columns(kwargs, {"preset": "v1", "action_history": 4}))
+    obs = np.random.default_rng(1).normal(size=(32, 76)).astype(np.float32)
+    np.testing.assert_allclose(wide.batch(obs, None), hover.batch(obs, None), atol=1e-5)
+    record = json.loads((tmp_path / "w" / "training.json").read_text())
+    assert record["env_kwargs"] == {"action_history": 4, **preview}
+    assert "--env-kwargs 'reference_preview=[0.5]'" in record["command"]
+    r = subprocess.run([sys.executable, "-m", "quadcone_gym.training.widen", str(ROOT / SUITE_MODELS["robust"]),
+                        str(tmp_path / "x"), "--env-id", "QuadConeTrack-v1", "--env-kwargs", "gust_max=0.1"],
+                       cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "'gust_max' is not an observation keyword" in r.stderr
+    assert "reference_preview" in r.stderr and not (tmp_path / "x").exists()

@@ -14,13 +14,15 @@ own), those of the shared ones are the hover policy's.
 from __future__ import annotations
 
 import argparse
+import json
+import shlex
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from quadcone_gym import artifacts
-from quadcone_gym._cli import file_error
+from quadcone_gym._cli import env_kwargs_error, file_error, parse_env_kwargs
 from quadcone_gym.envs import ENV_PRESETS, OBSERVATION_KEYWORDS, shared_columns
 
 __all__ = ["widen"]
@@ -46,22 +48,28 @@ def new_entry_statistics(env_id: str, kwargs: dict[str, Any], columns: list[int]
     return data[:, new].mean(axis=0), data[:, new].var(axis=0)
 
 
-def widen(model_path: Path, out_dir: Path, env_id: str) -> Path:
+def widen(model_path: Path, out_dir: Path, env_id: str, observation: dict[str, Any] | None = None) -> Path:
     """Writes ``out_dir/model.zip`` and its statistics: the policy ``model_path`` (trained on a hover env) for
-    ``env_id``. Returns the model's path."""
+    ``env_id``, whose observation is shaped by the hover policy's observation keywords with ``observation`` (e.g.
+    ``{"reference_preview": [0.5]}``; `OBSERVATION_KEYWORDS` only) over them. Returns the model's path."""
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
 
     from quadcone_gym.sb3 import QuadConeSB3VecEnv
 
+    for key in observation or {}:
+        if key not in OBSERVATION_KEYWORDS:
+            raise ValueError(f"observation: {key!r} is not an observation keyword (allowed: "
+                             f"{', '.join(OBSERVATION_KEYWORDS)})")
     own_id, recorded = artifacts.trained_env(model_path)
-    observation = {k: recorded[k] for k in OBSERVATION_KEYWORDS if k in recorded}
-    own_kwargs = {**ENV_PRESETS[own_id], **observation}
-    task_kwargs = {**ENV_PRESETS[env_id], **observation}
-    loaded = artifacts.load(model_path, QuadConeSB3VecEnv(1, env_id=own_id, **observation), normalization=True)
+    own_observation = {k: recorded[k] for k in OBSERVATION_KEYWORDS if k in recorded}
+    own_kwargs = {**ENV_PRESETS[own_id], **own_observation}
+    task_observation = {**own_observation, **(observation or {})}
+    task_kwargs = {**ENV_PRESETS[env_id], **task_observation}
+    loaded = artifacts.load(model_path, QuadConeSB3VecEnv(1, env_id=own_id, **own_observation), normalization=True)
     columns = shared_columns(task_kwargs, own_kwargs)
-    task_env = QuadConeSB3VecEnv(1, env_id=env_id, **observation)
+    task_env = QuadConeSB3VecEnv(1, env_id=env_id, **task_observation)
     n = int(np.prod(task_env.observation_space.shape or (0,)))
     new = np.setdiff1d(np.arange(n), columns)
 
@@ -71,7 +79,7 @@ def widen(model_path: Path, out_dir: Path, env_id: str) -> Path:
     rms: Any = vn.obs_rms  # one RunningMeanStd: the observation is a Box
     rms.mean, rms.var = np.zeros(n), np.ones(n)
     rms.mean[columns], rms.var[columns] = old_vn.obs_rms.mean, old_vn.obs_rms.var
-    rms.mean[new], rms.var[new] = new_entry_statistics(env_id, observation, columns)
+    rms.mean[new], rms.var[new] = new_entry_statistics(env_id, task_observation, columns)
     rms.count = old_vn.obs_rms.count
     vn.ret_rms = old_vn.ret_rms
 
@@ -97,9 +105,10 @@ def widen(model_path: Path, out_dir: Path, env_id: str) -> Path:
     # The hover policy's training is part of the widened one's: its commands, steps and time carry over.
     hover = artifacts.read_record(model_path.parent / "training.json") \
         if (model_path.parent / "training.json").is_file() else {}
-    command = f"python -m quadcone_gym.training.widen {model_path} {out_dir} --env-id {env_id}"
+    command = f"python -m quadcone_gym.training.widen {model_path} {out_dir} --env-id {env_id}" + "".join(
+        f" --env-kwargs {shlex.quote(f'{k}={json.dumps(v)}')}" for k, v in (observation or {}).items())
     artifacts.atomic_write_json(out_dir / "training.json", {
-        "status": "widened", "env_id": env_id, "env_kwargs": observation, "widened_from": str(model_path),
+        "status": "widened", "env_id": env_id, "env_kwargs": task_observation, "widened_from": str(model_path),
         "shared_columns": columns, "segments": [], "command": command,
         "commands": [*hover.get("commands", [hover["command"]] if "command" in hover else []), command],
         "total_timesteps": int(hover.get("total_timesteps", hover.get("timesteps", 0))),
@@ -113,10 +122,17 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("out", type=Path, help="folder for model.zip, vecnormalize.pkl and training.json")
     p.add_argument("--env-id", required=True, choices=[e for e in ENV_PRESETS if ENV_PRESETS[e].get("task")],
                    help="the task past hover")
+    p.add_argument("--env-kwargs", nargs="+", default=[], metavar="KEY=VALUE",
+                   help=f"observation keywords of the task over the hover policy's ({', '.join(OBSERVATION_KEYWORDS)}; "
+                        "values are YAML), e.g. 'reference_preview=[0.5]'")
     args = p.parse_args(argv)
     if not args.model.is_file():
         file_error(p, f"model: no such policy file {args.model}")
-    path = widen(args.model, args.out, args.env_id)
+    try:
+        observation = parse_env_kwargs(args.env_kwargs)
+        path = widen(args.model, args.out, args.env_id, observation)
+    except (TypeError, ValueError) as exc:
+        env_kwargs_error(p, exc)
     print(f"wrote {path} for {args.env_id}")
     return 0
 
