@@ -95,10 +95,10 @@ class PPOPolicy:
         return self
 
     def use(self, model: Any, vecnormalize: Any) -> None:
-        self.model = model
-        self.vecnormalize: Any = vecnormalize
         import torch
 
+        self.model = model
+        self.vecnormalize: Any = vecnormalize
         policy = self.model.policy
         actor = getattr(policy, "actor", None)
         space = self.model.action_space

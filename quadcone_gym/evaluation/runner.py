@@ -104,7 +104,7 @@ class Trace:
 def tilt_deg(obs: NDArray[np.float32]) -> float:
     """Angle between body Z and world Z (deg) from the observation's rotation matrix: the sensed attitude, with
     v1's sensor noise and delays in it (the evaluation's records use the true one, `state_tilt_deg`)."""
-    return math.degrees(math.acos(max(-1.0, min(1.0, float(obs[COS_TILT_INDEX])))))
+    return _tilt_of_cos(float(obs[COS_TILT_INDEX]))
 
 
 def state_cos_tilt(states: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -300,15 +300,15 @@ def main(argv: list[str] | None = None) -> int:
     else:
         if normalize:
             env = VecNormalize(env, gamma=gamma, **norm_kwargs)
-        if isinstance(policy, type) and issubclass(policy, AsymmetricActorCriticPolicy) \
-                and getattr(env, "actor_dim", None) is None:
+        asymmetric = isinstance(policy, type) and issubclass(policy, AsymmetricActorCriticPolicy)
+        if asymmetric and getattr(env, "actor_dim", None) is None:
             parser.error(f"--hyperparams {hp_path}: policy {policy.__name__} needs "
                          "quadcone_gym.asymmetric.PrivilegedObservation among the vec_env_wrapper entries")
-        if args.algo != "ppo" and isinstance(policy, type) and issubclass(policy, AsymmetricActorCriticPolicy):
+        if asymmetric and args.algo != "ppo":
             parser.error(f"--hyperparams {hp_path}: policy {policy.__name__} is PPO's (--algo ppo), not "
                          f"{args.algo}'s")
         try:
-            if isinstance(policy, type) and issubclass(policy, AsymmetricActorCriticPolicy):
+            if asymmetric:
                 # The actor reads the env's own observation, ahead of what PrivilegedObservation appends.
                 algo_kwargs["policy_kwargs"] = {"actor_dim": getattr(env, "actor_dim", None),
                                                 **algo_kwargs["policy_kwargs"]}
