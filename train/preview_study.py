@@ -46,9 +46,14 @@ def run(cmd: list[str]) -> None:
     subprocess.run(cmd, cwd=ROOT, check=True)
 
 
+def candidate_dir(name: str, runs: Path) -> Path:
+    """The candidate's folder under ``runs``."""
+    return runs / name.replace(", ", "_")
+
+
 def train(name: str, preview: list[float], runs: Path) -> Path:
     """The candidate's trained policy, trained (or resumed) when it is not there yet."""
-    folder = runs / name.replace(", ", "_")
+    folder = candidate_dir(name, runs)
     keyword = f"reference_preview={json.dumps(preview)}"
     init, out = folder / "init", folder / "track"
     if not (init / "model.zip").is_file():
@@ -67,7 +72,7 @@ def train(name: str, preview: list[float], runs: Path) -> Path:
 
 
 def evaluate(name: str, model: Path, runs: Path) -> dict[str, Any]:
-    out = runs / name.replace(", ", "_") / "eval"
+    out = candidate_dir(name, runs) / "eval"
     if not (out / "results.json").is_file():
         run([sys.executable, "train/evaluate.py", "--suite", "--env-id", "QuadConeTrack-v1", "--controllers", "track",
              "--model", f"track={model}", "--conditions", *CONDITIONS, "--sweeps", "none", "--episodes",
@@ -99,19 +104,20 @@ def main(argv: list[str] | None = None) -> int:
             cells += [f"{np.mean(success):.1f} ({min(success):.0f})",
                       f"{np.mean([r['pos_rms_mean'] for r in rows]):.3f}",
                       f"{np.mean([r['track_tilt_mean'] for r in rows]):.1f}"]
-        lines.append(f"| {name} | {_observation_size(preview)} | " + " | ".join(cells)
+        lines.append(f"| {name} | {_observation_size(record['env_kwargs'])} | " + " | ".join(cells)
                      + f" | {record['segments'][-1]['wall_time_s']:.0f} |")
     write_quoted(lines, args.out, DEFAULT_OUT, ROOT / "docs" / "tracking.md")
     print("\n".join(lines))
     return 0
 
 
-def _observation_size(preview: list[float]) -> int:
+def _observation_size(env_kwargs: dict[str, Any]) -> int:
+    """The length of the observation the policy was trained on (its training.json's keywords)."""
     import gymnasium as gym
 
     import quadcone_gym  # noqa: F401  (registers the envs)
 
-    env = gym.make("QuadConeTrack-v1", action_history=4, reference_preview=preview)
+    env = gym.make("QuadConeTrack-v1", **env_kwargs)
     return int(np.prod(env.observation_space.shape or (0,)))
 
 
