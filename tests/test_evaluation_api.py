@@ -127,3 +127,21 @@ def test_the_tilt_is_the_true_attitude_s_not_the_sensed_one() -> None:
         obs, *_ = env.step(env.unwrapped.open_loop_action())
         sensed.append(tilt_deg(obs))
     assert max(sensed) > one.max_tilt + 5.0  # what the observation would have reported
+
+
+def test_reset_draws_are_the_draws_of_each_seed_s_episode() -> None:
+    """`reset_draws` gives, row by row, the draws of the episode each seed starts: those a single env reports at
+    its reset with the same seed, the delays and gusts drawn per episode included."""
+    import gymnasium as gym
+
+    from quadcone_gym.evaluation.runner import reset_draws
+
+    kwargs = {"observation_delay_range": [0.0, 0.01], "action_delay_range": [0.0, 0.02]}
+    seeds = [20040, 7, 20041]
+    draws = reset_draws(seeds, "QuadConeLand-v1", kwargs)
+    env = gym.make("QuadConeLand-v1", **kwargs)
+    for i, seed in enumerate(seeds):
+        _, info = env.reset(seed=seed)
+        for key in ("action_delay", "observation_delay", "gust_onset", "gust_force", "fault_time", "start_height"):
+            np.testing.assert_array_equal(draws[key][i], np.asarray(info["scenario"][key]), err_msg=f"{key}, {seed}")
+    assert len(set(draws["action_delay"].tolist())) > 1  # the seeds drew different episodes

@@ -15,15 +15,13 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
 from quadcone_gym import scenarios
 from quadcone_gym.evaluation import suite
 from quadcone_gym.evaluation.report import write_quoted
-from quadcone_gym.evaluation.runner import TRACK_SETTLE, evaluate_batched
+from quadcone_gym.evaluation.runner import TRACK_SETTLE, evaluate_batched, reset_draws
 
 ENV_ID = "QuadConeTrack-v1"
 DEFAULT_OUT = Path("docs/tracking/tilt.md")
@@ -31,15 +29,6 @@ FIRST_SEED = 20000
 GUSTS_OFF = 1e-12
 #: A peak counts as a gust's when it falls in the gust's window or this long after it [s].
 AFTER_GUST = 0.3
-
-
-def gust_windows(seeds: list[int], kwargs: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
-    """Each episode's gust onsets and durations (``(episodes, gusts)``), from the env's draws at reset."""
-    envs = gym.make_vec(ENV_ID, num_envs=len(seeds), vectorization_mode="vector_entry_point",
-                        autoreset_mode="Disabled", **kwargs)
-    _, info = envs.reset(seed=list(seeds))  # type: ignore[arg-type]  # one seed per sub-env
-    envs.close()
-    return np.asarray(info["scenario"]["gust_onset"]), np.asarray(info["scenario"]["gust_duration"])
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -67,7 +56,8 @@ def main(argv: list[str] | None = None) -> int:
         kwargs = {**base, **extra}
         episodes, traces = evaluate_batched(None, policy, seeds, trace_seeds=tuple(seeds), env_id=ENV_ID,
                                             env_kwargs=kwargs)
-        onset, duration = gust_windows(seeds, kwargs)
+        draws = reset_draws(seeds, ENV_ID, kwargs)
+        onset, duration = draws["gust_onset"], draws["gust_duration"]
         tilts, in_gust = [], []
         for i, seed in enumerate(seeds):
             t, tilt = np.asarray(traces[seed].time), np.asarray(traces[seed].tilt)

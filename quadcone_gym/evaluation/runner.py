@@ -38,8 +38,8 @@ from ..protocol import ENV_ID, PROTOCOL_SEEDS, is_success
 from .policies import NAMED_POLICIES, Policy, as_policy, load_policy
 
 __all__ = ["COS_TILT_INDEX", "TRACK_SETTLE", "Episode", "Evaluation", "Trace", "episode_dict", "evaluate",
-           "evaluate_batched", "evaluate_mode", "run_episode", "state_cos_tilt", "state_tilt_deg", "summarize",
-           "tilt_deg"]
+           "evaluate_batched", "evaluate_mode", "reset_draws", "run_episode", "state_cos_tilt", "state_tilt_deg",
+           "summarize", "tilt_deg"]
 
 #: The (3, 3) entry of the row-major body-to-world rotation matrix in the observation: cos of the tilt.
 COS_TILT_INDEX = observation_index("rotation") + 8
@@ -207,6 +207,20 @@ def evaluate_mode(mode: str, policy: Any, seeds: list[int], trace_seeds: tuple[i
             traces[seed] = trace
     env.close()
     return episodes, traces
+
+
+def reset_draws(seeds: list[int], env_id: str = ENV_ID, env_kwargs: dict[str, Any] | None = None,
+                ) -> dict[str, NDArray[Any]]:
+    """The episodes' draws (``info["scenario"]`` at reset: fault, parameters, gusts, delays, ...) for the reset
+    seeds ``seeds`` of ``env_id`` with ``env_kwargs``, one row per seed: those of the episodes `evaluate_batched`
+    flies with the same arguments (the draws are made at reset, from the seed alone)."""
+    envs = gym.make_vec(env_id, num_envs=len(seeds), vectorization_mode="vector_entry_point",
+                        autoreset_mode="Disabled", **(env_kwargs or {}))
+    try:
+        _, info = envs.reset(seed=list(seeds))  # type: ignore[arg-type]  # one seed per sub-env
+    finally:
+        envs.close()
+    return {k: np.asarray(v) for k, v in info["scenario"].items() if not k.startswith("_")}
 
 
 def evaluate_batched(mode: str | None, policy: Policy, seeds: list[int], trace_seeds: tuple[int, ...] = (),

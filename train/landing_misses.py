@@ -1,0 +1,113 @@
+"""What makes the landing policy miss its touchdowns? The measurement behind docs/landing.md's answer.
+
+    python train/landing_misses.py     # writes docs/landing/misses.md and refills docs/landing.md's copy
+    python train/landing_misses.py --model land=runs/x/model.zip --out runs/x/misses.md   # another policy
+
+A landing policy flies every fault pattern of `QuadConeLand-v1` on development reset seeds (20040-20139, those
+of docs/landing.md's "What was tried"), in two measurements:
+
+- **Gusts.** At v1's defaults, as they are and with the gusts scaled to nothing (`gust_max` = 1e-12: the gusts
+  are still drawn, so every later draw of the episode, its start height and sensor noise among them, is the
+  same as with v1's gusts; `gust_max` = 0 would skip their draws and shift the rest). Each failed episode is
+  counted by its cause, and by whether a mid-flight fault struck in the last second before it ended.
+- **Loop latency.** With the loop latency drawn per episode as in training (the suite's ``latency_drawn``:
+  observation delay 0-10 ms, actuation delay 0-20 ms), the landed rate per band of the episode's drawn total
+  latency (observation plus actuation delay, read from the episode's own draws at reset), with the failures by
+  cause.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from quadcone_gym import scenarios
+from quadcone_gym.evaluation import suite
+from quadcone_gym.evaluation.report import write_quoted
+from quadcone_gym.evaluation.runner import Episode, evaluate_batched, reset_draws
+
+ENV_ID = "QuadConeLand-v1"
+DEFAULT_OUT = Path("docs/landing/misses.md")
+FIRST_SEED = 20040
+CONTROL_DT = 0.01
+#: v1's physics step [s]: the delays are drawn in whole physics steps.
+PHYSICS_DT = 0.001
+CAUSES = ("sliding", "hard", "tilted", "off_pad")
+#: gust_max of the episodes "without" gusts: their draws made, their force nil.
+GUSTS_OFF = 1e-12
+#: Bands of the drawn total loop latency [ms]: [low, high).
+LATENCY_BANDS = ((0, 10), (10, 20), (20, 31))
+
+
+def _causes(episodes: list[Episode]) -> Counter[str]:
+    return Counter(e.landing if e.landing in CAUSES else "other" for e in episodes if not e.success)
+
+
+def _cause_cells(causes: Counter[str]) -> str:
+    return f"{sum(causes.values())} | " + " | ".join(str(causes[c]) for c in CAUSES) + f" | {causes['other']}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--model", default=None, metavar="land=PATH",
+                        help="the landing policy to measure (default: models/land)")
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
+    parser.add_argument("--episodes", type=int, default=100)
+    args = parser.parse_args(argv)
+    seeds = list(range(FIRST_SEED, FIRST_SEED + args.episodes))
+    models = dict(suite.SUITE_MODELS)
+    if args.model is not None:
+        models["land"] = Path(args.model.split("=", 1)[-1])
+    policy = suite.suite_policy("land", models, env_id=ENV_ID)
+    extra = suite.controller_kwargs("land", models)
+    command = "python train/landing_misses.py" + ("" if args.model is None else f" --model {args.model}")
+    cause_head = " | failed | " + " | ".join(CAUSES) + " | other"
+    lines = [f"Command: `{command}`.", "",
+             f"The land policy (`{models['land']}`), development reset seeds {seeds[0]}-{seeds[-1]} per fault "
+             "pattern, v1's defaults with its gusts and with the same gusts scaled by 1e-12 (the same episodes "
+             "otherwise). Landed [%] per pattern; the failures by cause, and how many "
+             "of them had a mid-flight fault strike in their last second.", "",
+             "| gusts | mean | " + " | ".join(scenarios.PATTERNS) + cause_head + " | fault in the last second |",
+             "|---" * (len(scenarios.PATTERNS) + len(CAUSES) + 5) + "|"]
+    for label, kwargs in (("v1's (up to 0.5·m·g)", {}), ("off (1e-12·m·g)", {"gust_max": GUSTS_OFF})):
+        rates, causes, late = [], Counter[str](), 0
+        for pattern in scenarios.PATTERNS:
+            episodes, _ = evaluate_batched(None, policy, seeds, env_id=ENV_ID,
+                                           env_kwargs={**scenarios.pattern(pattern), **extra, **kwargs})
+            rates.append(100 * np.mean([e.success for e in episodes]))
+            causes += _causes(episodes)
+            late += sum(int(not e.success and e.fault_time is not None
+                            and 0 <= e.steps * CONTROL_DT - e.fault_time <= 1.0) for e in episodes)
+        lines.append(f"| {label} | {np.mean(rates):.1f} | " + " | ".join(f"{r:.0f}" for r in rates)
+                     + f" | {_cause_cells(causes)} | {late} |")
+        print(lines[-1], flush=True)
+
+    latency = scenarios.condition("latency_drawn")
+    banded: list[list[Episode]] = [[] for _ in LATENCY_BANDS]
+    for pattern in scenarios.PATTERNS:
+        kwargs = {**scenarios.pattern(pattern), **extra, **latency}
+        episodes, _ = evaluate_batched(None, policy, seeds, env_id=ENV_ID, env_kwargs=kwargs)
+        draws = reset_draws(seeds, ENV_ID, kwargs)
+        total_ms = (draws["observation_delay"] + draws["action_delay"]) * PHYSICS_DT * 1e3
+        for e, ms in zip(episodes, total_ms, strict=True):
+            banded[next(i for i, (lo, hi) in enumerate(LATENCY_BANDS) if lo <= ms < hi)].append(e)
+    lines += ["", f"The same policy and seeds, every fault pattern, with the loop latency drawn as in training "
+              f"(observation delay {latency['observation_delay_range'][0] * 1e3:g}-"
+              f"{latency['observation_delay_range'][1] * 1e3:g} ms, actuation delay "
+              f"{latency['action_delay_range'][0] * 1e3:g}-{latency['action_delay_range'][1] * 1e3:g} ms, per "
+              "episode): landed [%] by the episode's drawn total latency, and the failures by cause.", "",
+              "| total latency [ms] | episodes | landed [%]" + cause_head + " |",
+              "|---" * (len(CAUSES) + 5) + "|"]
+    for (lo, hi), episodes in zip(LATENCY_BANDS, banded, strict=True):
+        rate = 100 * np.mean([e.success for e in episodes]) if episodes else float("nan")
+        lines.append(f"| {lo}-{hi - 1} | {len(episodes)} | {rate:.1f} | {_cause_cells(_causes(episodes))} |")
+        print(lines[-1], flush=True)
+    write_quoted(lines, args.out, DEFAULT_OUT, Path("docs/landing.md"))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
