@@ -58,9 +58,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=100)
     args = parser.parse_args(argv)
     seeds = list(range(FIRST_SEED, FIRST_SEED + args.episodes))
-    models = dict(suite.SUITE_MODELS)
-    if args.model is not None:
-        models["land"] = Path(args.model.split("=", 1)[-1])
+    models = suite.parse_models([] if args.model is None else [args.model], parser, names=("land",))
     policy = suite.suite_policy("land", models, env_id=ENV_ID)
     extra = suite.controller_kwargs("land", models)
     command = "python train/landing_misses.py" + ("" if args.model is None else f" --model {args.model}")

@@ -38,9 +38,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
     parser.add_argument("--episodes", type=int, default=100)
     args = parser.parse_args(argv)
-    models = dict(suite.SUITE_MODELS)
-    if args.model is not None:
-        models["track"] = Path(args.model.split("=", 1)[-1])
+    models = suite.parse_models([] if args.model is None else [args.model], parser, names=("track",))
     seeds = list(range(FIRST_SEED, FIRST_SEED + args.episodes))
     policy = suite.suite_policy("track", models, env_id=ENV_ID)
     base = {**scenarios.pattern("none"), **suite.controller_kwargs("track", models)}

@@ -14,6 +14,7 @@ import argparse
 import shlex
 import sys
 import time
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -138,13 +139,22 @@ def episode_columns(episodes: list[Episode]) -> dict[str, list[Any]]:
     return {k: [short(r.get(k)) for r in records] for k in keys}
 
 
-def run_suite(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+def parse_models(items: Iterable[str], parser: argparse.ArgumentParser,
+                 names: Iterable[str] = SUITE_MODELS) -> dict[str, Path]:
+    """`SUITE_MODELS` with the ``--model NAME=PATH`` items over it; an item whose NAME is not among ``names`` (or
+    without ``=``) is a usage error naming it."""
+    allowed = tuple(names)
     models = dict(SUITE_MODELS)
-    for item in args.model:
+    for item in items:
         name, sep, path = item.partition("=")
-        if not sep or name not in SUITE_MODELS:
-            parser.error(f"--model expects NAME=PATH with NAME in {', '.join(SUITE_MODELS)}, got {item!r}")
+        if not sep or not path or name not in allowed:
+            parser.error(f"--model expects NAME=PATH with NAME in {', '.join(allowed)}, got {item!r}")
         models[name] = Path(path)
+    return models
+
+
+def run_suite(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    models = parse_models(args.model, parser)
     env_id = args.env_id
     allowed_controllers = SUITE_TASKS[env_id]
     controllers = [c for c in args.controllers if c in allowed_controllers]
