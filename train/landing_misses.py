@@ -34,7 +34,7 @@ DEFAULT_OUT = Path("docs/landing/misses.md")
 FIRST_SEED = 20040
 CONTROL_DT = 0.01
 #: v1's physics step [s]: the delays are drawn in whole physics steps.
-PHYSICS_DT = 0.001
+PHYSICS_DT = float(scenarios.preset_v1()["dt"])
 CAUSES = ("sliding", "hard", "tilted", "off_pad")
 #: gust_max of the episodes "without" gusts: their draws made, their force nil.
 GUSTS_OFF = 1e-12

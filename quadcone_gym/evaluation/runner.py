@@ -214,13 +214,18 @@ def reset_draws(seeds: list[int], env_id: str = ENV_ID, env_kwargs: dict[str, An
     """The episodes' draws (``info["scenario"]`` at reset: fault, parameters, gusts, delays, ...) for the reset
     seeds ``seeds`` of ``env_id`` with ``env_kwargs``, one row per seed: those of the episodes `evaluate_batched`
     flies with the same arguments (the draws are made at reset, from the seed alone)."""
-    envs = gym.make_vec(env_id, num_envs=len(seeds), vectorization_mode="vector_entry_point",
-                        autoreset_mode="Disabled", **(env_kwargs or {}))
-    try:
-        _, info = envs.reset(seed=list(seeds))  # type: ignore[arg-type]  # one seed per sub-env
-    finally:
-        envs.close()
+    envs, _, info = _reset_episodes(seeds, env_id, dict(env_kwargs or {}))
+    envs.close()
     return {k: np.asarray(v) for k, v in info["scenario"].items() if not k.startswith("_")}
+
+
+def _reset_episodes(seeds: list[int], env_id: str, kwargs: dict[str, Any]) -> tuple[Any, Any, dict[str, Any]]:
+    """The native vector env the episodes of ``seeds`` are flown in (autoreset disabled), sub-env i reset with
+    ``seeds[i]``: the env, the observations and the infos of the reset."""
+    envs = gym.make_vec(env_id, num_envs=len(seeds), vectorization_mode="vector_entry_point",
+                        autoreset_mode="Disabled", **kwargs)
+    obs, info = envs.reset(seed=list(seeds))  # type: ignore[arg-type]  # one seed per sub-env
+    return envs, obs, info
 
 
 def evaluate_batched(mode: str | None, policy: Policy, seeds: list[int], trace_seeds: tuple[int, ...] = (),
@@ -234,9 +239,7 @@ def evaluate_batched(mode: str | None, policy: Policy, seeds: list[int], trace_s
     kwargs = dict(env_kwargs or {})
     if mode is not None:
         kwargs["mode"] = mode
-    envs = gym.make_vec(env_id, num_envs=k, vectorization_mode="vector_entry_point", autoreset_mode="Disabled",
-                        **kwargs)
-    obs, info = envs.reset(seed=list(seeds))  # type: ignore[arg-type]  # one seed per sub-env
+    envs, obs, info = _reset_episodes(seeds, env_id, kwargs)
     limit = _core.EPISODE_STEPS
     vehicles: Any = envs.unwrapped
     core = vehicles._core  # the true states, which the tilt is measured on
