@@ -118,6 +118,7 @@ class _EnvKeywords(_PhysicsKeywords, total=False):
     landing_gear: float | None
     descent_speed: Sequence[float] | None
     ground_effect_radius: float | None
+    touchdown_miss_bonus: float | None
     reward_position: float | None
     reward_velocity: float | None
     reward_body_rate: float | None

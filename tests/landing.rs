@@ -30,7 +30,12 @@ const UNPOWERED: [f32; 8] = [-1.0; 8];
 
 /// Drops the vehicle level from rest with its feet `h` above the ground; steps until the episode ends.
 fn drop(h: f64, tilt: Option<f64>) -> (EnvCore, u32) {
-    let mut core = EnvCore::new(config(), 1, 1).unwrap();
+    drop_with(config(), h, tilt)
+}
+
+/// [`drop`] on the landing task configured as `cfg`.
+fn drop_with(cfg: EnvConfig, h: f64, tilt: Option<f64>) -> (EnvCore, u32) {
+    let mut core = EnvCore::new(cfg, 1, 1).unwrap();
     core.seed(0, 7);
     core.reset(0, true);
     let slot = &mut core.slots_mut()[0];
@@ -195,6 +200,36 @@ fn the_touchdown_bonus_pays_the_steps_left_by_the_touchdowns_quality() {
         (alive - (1.0 + (1000 - steps) as f64 * quality)).abs() < 1e-6,
         "{alive}"
     );
+}
+
+#[test]
+fn touchdown_miss_bonus_scales_the_bonus_of_a_miss_alone() {
+    // A drop of 18.4 mm touches down at 0.60 m/s: hard, quality 1 − ½·(0.60/0.5)² = 0.28. A drop of 5 mm
+    // lands (0.31 m/s). With `touchdown_miss_bonus` = s the miss earns s times its quality's bonus, the
+    // landing all of it.
+    let bonus = |h: f64, miss_bonus: f64| {
+        let mut cfg = config();
+        cfg.land.miss_bonus = miss_bonus;
+        let (core, steps) = drop_with(cfg, h, None);
+        let slot = &core.slots()[0];
+        let v = (2.0 * G * h).sqrt();
+        let quality = 1.0 - 0.5 * (v / 0.5) * (v / 0.5);
+        (slot.outcome, slot.out.terms[0] - 1.0, (1000 - steps) as f64 * quality)
+    };
+    let h_miss = 0.6 * 0.6 / (2.0 * G);
+    for s in [1.0, 0.25, 0.0] {
+        let (outcome, paid, full) = bonus(h_miss, s);
+        assert_eq!(outcome, Outcome::Hard);
+        assert!(full > 100.0, "{full}");
+        assert!(
+            (paid - s * full).abs() < 1e-6,
+            "miss, s = {s}: {paid}, not {}",
+            s * full
+        );
+        let (outcome, paid, full) = bonus(0.005, s);
+        assert_eq!(outcome, Outcome::Landed);
+        assert!((paid - full).abs() < 1e-6, "landed, s = {s}: {paid}, not {full}");
+    }
 }
 
 #[test]

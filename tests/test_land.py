@@ -83,6 +83,10 @@ def test_the_landing_keywords_are_the_tasks_own() -> None:
         gym.make("QuadConeLand-v1", descent_speed=[0.5, 0.0])
     with pytest.raises(ValueError, match="landing_gear"):
         gym.make("QuadConeLand-v1", landing_gear=-0.1)
+    with pytest.raises(ValueError, match=r"touchdown_miss_bonus = 1.5 is invalid: must be in \[0, 1\]"):
+        gym.make("QuadConeLand-v1", touchdown_miss_bonus=1.5)
+    with pytest.raises(ValueError, match="touchdown_miss_bonus .* applies only with task='land'"):
+        gym.make("QuadConeTrack-v1", touchdown_miss_bonus=0.0)
 
 
 def ended_infos(autoreset_mode: str) -> tuple[dict[str, Any], list[dict[str, Any]]]:

@@ -426,8 +426,8 @@ fn step_slot(cfg: &EnvConfig, model: &Model, slot: &mut Slot, action: &[f32; ACT
             if let Some(touchdown) = slot.touchdown {
                 // The touchdown bonus: the alive bonus of the steps left, scaled by the touchdown's quality
                 // (so that landing well is worth what hovering to the time limit is, and nothing pays for
-                // staying up).
-                out.terms[0] += cfg.max_steps.saturating_sub(slot.steps) as f64 * touchdown.quality();
+                // staying up), and by `touchdown_miss_bonus` for a touchdown that does not land.
+                out.terms[0] += cfg.max_steps.saturating_sub(slot.steps) as f64 * touchdown.bonus(cfg.land.miss_bonus);
             }
         } else {
             out.terminated = distance(&goal, &slot.state) > cfg.terminate_distance;

@@ -262,6 +262,9 @@ pub static KEYWORDS: &[Keyword] = &[
     real!("ground_effect_radius", "m",
         "`land`: rotor radius R of Cheeseman and Bennett's ground effect 1/(1 − (R/4z)²); 0 = none",
         land.ground_effect_radius),
+    real!("touchdown_miss_bonus", "-",
+        "`land`: share of the touchdown bonus kept by a touchdown that breaks the landed rule (1: the quality \
+        alone; 0: none)", land.miss_bonus),
     real!("reward_position", "1/m", "reward weight of the distance to the goal ‖p − r(t)‖", reward.position),
     real!("reward_velocity", "s/m", "reward weight of the velocity error ‖v − ṙ(t)‖", reward.velocity),
     real!("reward_body_rate", "s/rad", "reward weight of the body rates ‖ω_B‖", reward.body_rate),

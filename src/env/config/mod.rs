@@ -116,7 +116,13 @@ pub const TRACK_KEYWORDS: [&str; 7] = [
 ];
 
 /// The landing task's keywords (refused with another task).
-pub const LAND_KEYWORDS: [&str; 4] = ["start_height", "landing_gear", "descent_speed", "ground_effect_radius"];
+pub const LAND_KEYWORDS: [&str; 5] = [
+    "start_height",
+    "landing_gear",
+    "descent_speed",
+    "ground_effect_radius",
+    "touchdown_miss_bonus",
+];
 
 /// How keywords that act on the same quantity combine (docs/SCENARIO.md lists these): a keyword the
 /// caller passes is applied, or the call is refused naming both keywords.
@@ -145,7 +151,7 @@ pub const PRECEDENCE: &[(&str, &str, &str)] = &[
         "the reference keywords apply only with task='track'; given with task='hover': refused",
     ),
     (
-        "start_height, landing_gear, descent_speed, ground_effect_radius",
+        "start_height, landing_gear, descent_speed, ground_effect_radius, touchdown_miss_bonus",
         "task",
         "the landing keywords apply only with task='land'; given with another task: refused",
     ),

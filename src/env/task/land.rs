@@ -69,6 +69,9 @@ pub struct Land {
     pub descent_speed: (f64, f64),
     /// Rotor radius R of the ground-effect model [m]; 0 = no ground effect (default).
     pub ground_effect_radius: f64,
+    /// Scale in [0, 1] of the touchdown bonus for a touchdown that breaks the landed rule (default 1: the
+    /// bonus is the quality's alone, continuous across the limits; 0: a miss earns no bonus).
+    pub miss_bonus: f64,
 }
 
 impl Default for Land {
@@ -78,6 +81,7 @@ impl Default for Land {
             landing_gear: 0.05,
             descent_speed: (0.5, 0.25),
             ground_effect_radius: 0.0,
+            miss_bonus: 1.0,
         }
     }
 }
@@ -105,6 +109,14 @@ impl Land {
                 "ground_effect_radius",
                 r,
                 "must be in [0, 1] m (0: no ground effect)",
+            ));
+        }
+        let m = self.miss_bonus;
+        if !(m.is_finite() && (0.0..=1.0).contains(&m)) {
+            return Err(Error::invalid(
+                "touchdown_miss_bonus",
+                m,
+                "must be in [0, 1] (the share of the touchdown bonus a touchdown that does not land keeps)",
             ));
         }
         let (fast, slow) = self.descent_speed;
@@ -421,6 +433,16 @@ impl Touchdown {
         .into_iter()
         .fold(0.0f64, f64::max);
         (1.0 - 0.5 * e * e).max(0.0)
+    }
+
+    /// The share of the steps left that the touchdown bonus pays: the quality, times `miss_bonus` for a
+    /// touchdown that does not land.
+    pub fn bonus(&self, miss_bonus: f64) -> f64 {
+        if self.outcome() == Outcome::Landed {
+            self.quality()
+        } else {
+            miss_bonus * self.quality()
+        }
     }
 }
 
