@@ -145,3 +145,22 @@ def test_reset_draws_are_the_draws_of_each_seed_s_episode() -> None:
         for key in ("action_delay", "observation_delay", "gust_onset", "gust_force", "fault_time", "start_height"):
             np.testing.assert_array_equal(draws[key][i], np.asarray(info["scenario"][key]), err_msg=f"{key}, {seed}")
     assert len(set(draws["action_delay"].tolist())) > 1  # the seeds drew different episodes
+
+
+def test_gusts_at_finds_the_gust_blowing_at_each_instant() -> None:
+    """`gusts_at` tells, per episode, whether an instant falls in a gust's window (onset to end plus `after`)
+    and the peak horizontal acceleration of the strongest gust blowing then, from the episode's own draws."""
+    from quadcone_gym.evaluation.runner import gusts_at
+
+    draws = {"gust_onset": np.array([[1.0, 5.0]] * 4), "gust_duration": np.array([[0.5, 1.0]] * 4),
+             # gust 1: 3-4-5 N across and 12 N up; gust 2: 6 N across
+             "gust_force": np.array([[[3.0, 4.0, 12.0], [0.0, 6.0, 0.0]]] * 4), "mass": np.array([0.5, 0.5, 2.0, 1.0])}
+    times = np.array([1.2, 1.75, 5.95, np.nan])
+    blowing, accel = gusts_at(draws, times, after=0.3)
+    np.testing.assert_array_equal(blowing, [True, True, True, False])
+    np.testing.assert_allclose(accel, [10.0, 10.0, 3.0, 0.0])
+    blowing, accel = gusts_at(draws, times, after=0.0)
+    np.testing.assert_array_equal(blowing, [True, False, True, False])  # 1.75 s is past the first gust's end
+    np.testing.assert_allclose(accel, [10.0, 0.0, 3.0, 0.0])
+    both = {**draws, "gust_onset": np.array([[1.0, 1.1]] * 4)}
+    np.testing.assert_allclose(gusts_at(both, np.full(4, 1.2), after=0.0)[1], [12.0, 12.0, 3.0, 6.0])  # the strongest

@@ -14,6 +14,9 @@ of docs/landing.md's "What was tried"), in two measurements:
   observation delay 0-10 ms, actuation delay 0-20 ms), the landed rate per band of the episode's drawn total
   latency (observation plus actuation delay, read from the episode's own draws at reset), with the failures by
   cause.
+
+The episodes flown with v1's gusts are also counted by the gust blowing when they end (read from their draws):
+none, or the band of its peak horizontal acceleration.
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ import numpy as np
 from quadcone_gym import scenarios
 from quadcone_gym.evaluation import suite
 from quadcone_gym.evaluation.report import write_quoted
-from quadcone_gym.evaluation.runner import Episode, evaluate_batched, reset_draws
+from quadcone_gym.evaluation.runner import AFTER_GUST, Episode, evaluate_batched, gusts_at, reset_draws
 
 ENV_ID = "QuadConeLand-v1"
 DEFAULT_OUT = Path("docs/landing/misses.md")
@@ -40,6 +43,22 @@ CAUSES = ("sliding", "hard", "tilted", "off_pad")
 GUSTS_OFF = 1e-12
 #: Bands of the drawn total loop latency [ms]: [low, high).
 LATENCY_BANDS = ((0, 10), (10, 20), (20, 31))
+#: Bands of the peak horizontal acceleration of the gust blowing at an episode's end [m/s²]: [low, high); the
+#: first is "no gust blowing".
+GUST_BANDS = ((-1.0, 0.0), (0.0, 1.0), (1.0, 2.0), (2.0, 3.0), (3.0, float("inf")))
+
+
+def _rate(episodes: list[Episode]) -> str:
+    return f"{100 * np.mean([e.success for e in episodes]):.1f}" if episodes else "-"
+
+
+def _end_time(e: Episode) -> float:
+    """The instant the episode ended [s]: its touchdown's, or its last control step's end."""
+    return e.touchdown["time"] if e.touchdown is not None else e.steps * CONTROL_DT
+
+
+def _gust_band(blowing: bool, accel: float) -> int:
+    return 0 if not blowing else next(i for i, (lo, hi) in enumerate(GUST_BANDS) if lo <= accel < hi)
 
 
 def _causes(episodes: list[Episode]) -> Counter[str]:
@@ -70,17 +89,34 @@ def main(argv: list[str] | None = None) -> int:
              "of them had a mid-flight fault strike in their last second.", "",
              "| gusts | mean | " + " | ".join(scenarios.PATTERNS) + cause_head + " | fault in the last second |",
              "|---" * (len(scenarios.PATTERNS) + len(CAUSES) + 5) + "|"]
+    # Every episode flown with v1's gusts, by the peak horizontal acceleration of the gust blowing at its end.
+    by_gust: list[list[Episode]] = [[] for _ in GUST_BANDS]
     for label, kwargs in (("v1's (up to 0.5·m·g)", {}), ("off (1e-12·m·g)", {"gust_max": GUSTS_OFF})):
         rates, causes, late = [], Counter[str](), 0
         for pattern in scenarios.PATTERNS:
-            episodes, _ = evaluate_batched(None, policy, seeds, env_id=ENV_ID,
-                                           env_kwargs={**scenarios.pattern(pattern), **extra, **kwargs})
+            row_kwargs = {**scenarios.pattern(pattern), **extra, **kwargs}
+            episodes, _ = evaluate_batched(None, policy, seeds, env_id=ENV_ID, env_kwargs=row_kwargs)
+            if not kwargs:
+                ends = np.array([_end_time(e) for e in episodes])
+                blowing, accel = gusts_at(reset_draws(seeds, ENV_ID, row_kwargs), ends)
+                for e, b, a in zip(episodes, blowing, accel, strict=True):
+                    by_gust[_gust_band(bool(b), float(a))].append(e)
             rates.append(100 * np.mean([e.success for e in episodes]))
             causes += _causes(episodes)
             late += sum(int(not e.success and e.fault_time is not None
                             and 0 <= e.steps * CONTROL_DT - e.fault_time <= 1.0) for e in episodes)
         lines.append(f"| {label} | {np.mean(rates):.1f} | " + " | ".join(f"{r:.0f}" for r in rates)
                      + f" | {_cause_cells(causes)} | {late} |")
+        print(lines[-1], flush=True)
+
+    lines += ["", "The episodes of the first row (v1's gusts, every fault pattern) by the gust blowing at the "
+              f"episode's end (the touchdown, or the step that ends it without one): within a gust's window or "
+              f"{AFTER_GUST} s after it, by that gust's peak horizontal acceleration (the strongest if two blow); "
+              "landed [%] and the failures by cause.", "",
+              "| gust at the end | episodes | landed [%]" + cause_head + " |", "|---" * (len(CAUSES) + 5) + "|"]
+    for (lo, hi), episodes in zip(GUST_BANDS, by_gust, strict=True):
+        band = "none" if lo < 0 else f"{lo:g}-{hi:g} m/s²" if np.isfinite(hi) else f"{lo:g} m/s² or more"
+        lines.append(f"| {band} | {len(episodes)} | {_rate(episodes)} | {_cause_cells(_causes(episodes))} |")
         print(lines[-1], flush=True)
 
     latency = scenarios.condition("latency_drawn")
@@ -100,8 +136,7 @@ def main(argv: list[str] | None = None) -> int:
               "| total latency [ms] | episodes | landed [%]" + cause_head + " |",
               "|---" * (len(CAUSES) + 5) + "|"]
     for (lo, hi), episodes in zip(LATENCY_BANDS, banded, strict=True):
-        rate = 100 * np.mean([e.success for e in episodes]) if episodes else float("nan")
-        lines.append(f"| {lo}-{hi - 1} | {len(episodes)} | {rate:.1f} | {_cause_cells(_causes(episodes))} |")
+        lines.append(f"| {lo}-{hi - 1} | {len(episodes)} | {_rate(episodes)} | {_cause_cells(_causes(episodes))} |")
         print(lines[-1], flush=True)
     write_quoted(lines, args.out, DEFAULT_OUT, Path("docs/landing.md"))
     return 0

@@ -21,14 +21,12 @@ import numpy as np
 from quadcone_gym import scenarios
 from quadcone_gym.evaluation import suite
 from quadcone_gym.evaluation.report import write_quoted
-from quadcone_gym.evaluation.runner import TRACK_SETTLE, evaluate_batched, reset_draws
+from quadcone_gym.evaluation.runner import AFTER_GUST, TRACK_SETTLE, evaluate_batched, gusts_at, reset_draws
 
 ENV_ID = "QuadConeTrack-v1"
 DEFAULT_OUT = Path("docs/tracking/tilt.md")
 FIRST_SEED = 20000
 GUSTS_OFF = 1e-12
-#: A peak counts as a gust's when it falls in the gust's window or this long after it [s].
-AFTER_GUST = 0.3
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -54,17 +52,15 @@ def main(argv: list[str] | None = None) -> int:
         kwargs = {**base, **extra}
         episodes, traces = evaluate_batched(None, policy, seeds, trace_seeds=tuple(seeds), env_id=ENV_ID,
                                             env_kwargs=kwargs)
-        draws = reset_draws(seeds, ENV_ID, kwargs)
-        onset, duration = draws["gust_onset"], draws["gust_duration"]
-        tilts, in_gust = [], []
+        tilts, peaks = [], np.full(len(seeds), np.nan)
         for i, seed in enumerate(seeds):
             t, tilt = np.asarray(traces[seed].time), np.asarray(traces[seed].tilt)
             late = t >= TRACK_SETTLE
             if not late.any():  # ended before the tilt is measured
                 continue
             tilts.append(tilt[late])
-            peak = float(t[late][np.argmax(tilt[late])])
-            in_gust.append(bool(np.any((peak >= onset[i]) & (peak <= onset[i] + duration[i] + AFTER_GUST))))
+            peaks[i] = t[late][np.argmax(tilt[late])]
+        in_gust = gusts_at(reset_draws(seeds, ENV_ID, kwargs), peaks)[0][~np.isnan(peaks)]
         flat = np.concatenate(tilts)
         largest = [e.track_tilt for e in episodes if e.track_tilt is not None]
         lines.append(f"| {label} | {100 * np.mean([e.success for e in episodes]):.0f} | "

@@ -219,6 +219,24 @@ def reset_draws(seeds: list[int], env_id: str = ENV_ID, env_kwargs: dict[str, An
     return {k: np.asarray(v) for k, v in info["scenario"].items() if not k.startswith("_")}
 
 
+#: How long after a gust's end an instant still counts as the gust's (`gusts_at`) [s]: the vehicle's response
+#: to a gust outlasts it.
+AFTER_GUST = 0.3
+
+
+def gusts_at(draws: dict[str, NDArray[Any]], times: NDArray[np.float64], after: float = AFTER_GUST,
+             ) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
+    """Which episodes of `reset_draws`'s ``draws`` have a gust blowing at their instant ``times[i]`` [s] (within
+    a gust's window, from its onset to ``after`` s past its end; a NaN time is in none), and the peak horizontal
+    acceleration [m/s²] of the strongest such gust (its peak force's horizontal part over the episode's mass;
+    0 where none blows)."""
+    onset, duration = draws["gust_onset"], draws["gust_duration"]
+    t = np.asarray(times, dtype=np.float64)[:, None]
+    blowing = (t >= onset) & (t <= onset + duration + after)
+    horizontal = np.hypot(draws["gust_force"][..., 0], draws["gust_force"][..., 1]) / draws["mass"][:, None]
+    return blowing.any(axis=1), np.where(blowing, horizontal, 0.0).max(axis=1, initial=0.0)
+
+
 def _reset_episodes(seeds: list[int], env_id: str, kwargs: dict[str, Any]) -> tuple[Any, Any, dict[str, Any]]:
     """The native vector env the episodes of ``seeds`` are flown in (autoreset disabled), sub-env i reset with
     ``seeds[i]``: the env, the observations and the infos of the reset."""
