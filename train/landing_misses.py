@@ -57,8 +57,13 @@ def _end_time(e: Episode) -> float:
     return e.touchdown["time"] if e.touchdown is not None else e.steps * CONTROL_DT
 
 
+def _band(bands: tuple[tuple[float, float], ...], x: float) -> int:
+    """The index of the band [low, high) of ``bands`` that holds ``x``."""
+    return next(i for i, (lo, hi) in enumerate(bands) if lo <= x < hi)
+
+
 def _gust_band(blowing: bool, accel: float) -> int:
-    return 0 if not blowing else next(i for i, (lo, hi) in enumerate(GUST_BANDS) if lo <= accel < hi)
+    return _band(GUST_BANDS, accel) if blowing else 0
 
 
 def _causes(episodes: list[Episode]) -> Counter[str]:
@@ -127,7 +132,7 @@ def main(argv: list[str] | None = None) -> int:
         draws = reset_draws(seeds, ENV_ID, kwargs)
         total_ms = (draws["observation_delay"] + draws["action_delay"]) * PHYSICS_DT * 1e3
         for e, ms in zip(episodes, total_ms, strict=True):
-            banded[next(i for i, (lo, hi) in enumerate(LATENCY_BANDS) if lo <= ms < hi)].append(e)
+            banded[_band(LATENCY_BANDS, ms)].append(e)
     lines += ["", f"The same policy and seeds, every fault pattern, with the loop latency drawn as in training "
               f"(observation delay {latency['observation_delay_range'][0] * 1e3:g}-"
               f"{latency['observation_delay_range'][1] * 1e3:g} ms, actuation delay "
