@@ -183,6 +183,18 @@ def test_train_py_fills_actor_dim_and_writes_the_actor_beside_the_model(tmp_path
     assert actor.actions(obs).shape == (3, 8)
 
 
+@pytest.mark.parametrize("env_id", ["QuadCone-v1", "QuadConeTrack-v1", "QuadConeLand-v1"])
+def test_every_task_s_entries_are_those_of_its_episodes(env_id: str) -> None:
+    """The wrapper counts the draws before the first reset; every task reports the same draws then as after
+    it (the landing task's start height included), so the observation fits its space from the first reset."""
+    base = QuadConeSB3VecEnv(2, env_id=env_id)
+    before = {k: np.shape(v) for k, v in base._core.scenarios(np.zeros(2, dtype=bool)).items()}
+    env = PrivilegedObservation(base)
+    obs = env.reset()
+    assert obs.shape == (2, *env.observation_space.shape)
+    assert {k: np.shape(v) for k, v in base._core.scenarios(np.ones(2, dtype=bool)).items()} == before
+
+
 def test_a_rebuilt_env_whose_draws_change_shape_is_refused() -> None:
     base, env = wrapped(n=2)
     env.reset()

@@ -653,9 +653,14 @@ impl EnvCoreHandle {
             ("action_delay", (vec![], Column::Int(s.delays.action as i64))),
             ("observation_delay", (vec![], Column::Int(s.delays.observation as i64))),
         ];
-        if let env::Reference::Descent(d) = s.reference {
-            // The landing task: the start's height, drawn last.
-            entries.push(("start_height", scalar(d.top)));
+        if cfg.task == Task::Land {
+            // The landing task: the start's height, drawn last (0 before the first reset, as the tracking
+            // task's reference entries are, so that the draws have the same entries throughout).
+            let top = match s.reference {
+                env::Reference::Descent(d) => d.top,
+                _ => 0.0,
+            };
+            entries.push(("start_height", scalar(top)));
         }
         let mut out: Vec<Draw> = entries.into_iter().map(|(name, (shape, c))| (name, shape, c)).collect();
         if cfg.task == Task::Track {
