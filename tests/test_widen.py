@@ -5,6 +5,7 @@ trains on from it with --init-model."""
 from __future__ import annotations
 
 import json
+import pickle
 import subprocess
 import sys
 from pathlib import Path
@@ -12,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from quadcone_gym import artifacts
 from quadcone_gym.envs import shared_columns
 from quadcone_gym.evaluation.policies import ColumnsPolicy, PPOPolicy
 from quadcone_gym.evaluation.runner import evaluate_batched
@@ -82,3 +84,53 @@ def test_the_task_s_preview_can_be_chosen_when_widening(tmp_path: Path) -> None:
                        cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "'gust_max' is not an observation keyword" in r.stderr
     assert "reference_preview" in r.stderr and not (tmp_path / "x").exists()
+
+
+PRIVILEGED_CRITIC_YAML = """
+QuadCone-v1:
+  env_kwargs:
+    mode: fault_injection
+    action_history: 4
+  vec_env_wrapper:
+    - quadcone_gym.sb3.ActionRatePenalty:
+        weight: 0.5
+    - quadcone_gym.asymmetric.PrivilegedObservation
+  policy: {policy}
+  n_envs: 4
+  n_timesteps: 2048
+  n_steps: 256
+  batch_size: 512
+  normalize: true
+"""
+
+
+def test_a_critic_widened_to_the_privileged_entries_starts_as_the_policy_s_own(tmp_path: Path) -> None:
+    """--critic-for: the hover policy as an asymmetric actor-critic whose actor is the policy and whose critic is
+    its value network, the privileged entries' weights zero, over the policy's own statistics for the shared
+    entries; a file whose policy is not the asymmetric one is refused, naming it."""
+    import torch
+    from stable_baselines3 import PPO
+
+    from quadcone_gym.asymmetric import AsymmetricActorCriticPolicy
+    from quadcone_gym.training.widen import widen_critic
+
+    hp = tmp_path / "privileged.yml"
+    hp.write_text(PRIVILEGED_CRITIC_YAML.format(policy="quadcone_gym.asymmetric.AsymmetricActorCriticPolicy"))
+    source = ROOT / SUITE_MODELS["robust"]
+    path = widen_critic(source, tmp_path / "w", hp)
+    old, new = PPO.load(source, device="cpu"), PPO.load(path, device="cpu")
+    assert isinstance(new.policy, AsymmetricActorCriticPolicy) and new.policy.actor_dim == 70
+    x = torch.as_tensor(np.random.default_rng(2).normal(size=(16, new.observation_space.shape[0])),
+                        dtype=torch.float32)
+    with torch.no_grad():
+        np.testing.assert_allclose(new.policy.predict_values(x), old.policy.predict_values(x[:, :70]), atol=1e-5)
+        np.testing.assert_array_equal(new.policy.get_distribution(x).distribution.mean,
+                                      old.policy.get_distribution(x[:, :70]).distribution.mean)
+    old_vn, new_vn = (pickle.loads(artifacts.stats_path(p).read_bytes()) for p in (source, path))
+    np.testing.assert_array_equal(new_vn.obs_rms.mean[:70], old_vn.obs_rms.mean)
+    assert np.all(np.isfinite(new_vn.obs_rms.mean)) and np.all(new_vn.obs_rms.var >= 0)
+    record = json.loads((tmp_path / "w" / "training.json").read_text())
+    assert record["commands"][-1].endswith(f"--critic-for {hp}") and record["actor_dim"] == 70
+    hp.write_text(PRIVILEGED_CRITIC_YAML.format(policy="MlpPolicy"))
+    with pytest.raises(ValueError, match="policy is 'MlpPolicy'"):
+        widen_critic(source, tmp_path / "x", hp)

@@ -9,6 +9,15 @@ on the task's own episodes (they do not depend on the vehicle's motion: the refe
 own), those of the shared ones are the hover policy's.
 
     python -m quadcone_gym.training.widen models/robust/model.zip runs/track_init --env-id QuadConeTrack-v1
+
+With ``--critic-for HYPERPARAMS`` the policy keeps its observation and gains a privileged critic instead
+(`widen_critic`): the model becomes one of `quadcone_gym.asymmetric.AsymmetricActorCriticPolicy` for the training
+that file describes, its actor the policy's, its critic the policy's value network with zero weights on the
+entries `quadcone_gym.asymmetric.PrivilegedObservation` appends (the true state, the episode's draws, the time),
+so that fine-tuning starts from the policy's own value estimate:
+
+    python -m quadcone_gym.training.widen runs/land_init/model.zip runs/land_pinit \
+        --critic-for train/hyperparams/land_privileged.yml
 """
 
 from __future__ import annotations
@@ -25,7 +34,7 @@ from quadcone_gym import artifacts
 from quadcone_gym._cli import env_kwargs_error, file_error, parse_env_kwargs
 from quadcone_gym.envs import ENV_PRESETS, OBSERVATION_KEYWORDS, shared_columns
 
-__all__ = ["widen"]
+__all__ = ["carry_weights", "widen", "widen_critic"]
 
 #: Episodes and steps sampled for the statistics of the new entries.
 SAMPLE_ENVS, SAMPLE_STEPS = 16, 1000
@@ -52,7 +61,6 @@ def widen(model_path: Path, out_dir: Path, env_id: str, observation: dict[str, A
     """Writes ``out_dir/model.zip`` and its statistics: the policy ``model_path`` (trained on a hover env) for
     ``env_id``, whose observation is shaped by the hover policy's observation keywords with ``observation`` (e.g.
     ``{"reference_preview": [0.5]}``; `OBSERVATION_KEYWORDS` only) over them. Returns the model's path."""
-    import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -85,6 +93,18 @@ def widen(model_path: Path, out_dir: Path, env_id: str, observation: dict[str, A
 
     old = loaded.model
     model = PPO(type(old.policy), vn, policy_kwargs=old.policy_kwargs, gamma=old.gamma, seed=0, device="cpu")
+    carry_weights(old, model, columns, f"{model_path} in the policy for {env_id}")
+    command = f"python -m quadcone_gym.training.widen {model_path} {out_dir} --env-id {env_id}" + "".join(
+        f" --env-kwargs {shlex.quote(f'{k}={json.dumps(v)}')}" for k, v in (observation or {}).items())
+    return _save(model, vn, out_dir, model_path, command, {"env_id": env_id, "env_kwargs": task_observation,
+                                                           "shared_columns": columns})
+
+
+def carry_weights(old: Any, model: Any, columns: list[int], what: str) -> None:
+    """Loads ``old``'s policy weights into ``model``'s: a parameter of the same shape as it is; a first layer
+    that reads more entries with ``old``'s columns at ``columns`` and zeros elsewhere."""
+    import torch
+
     state = old.policy.state_dict()
     widened = {}
     for key, value in model.policy.state_dict().items():
@@ -92,42 +112,114 @@ def widen(model_path: Path, out_dir: Path, env_id: str, observation: dict[str, A
         if source.shape == value.shape:
             widened[key] = source.clone()
         elif source.ndim == 2 and source.shape[0] == value.shape[0] and source.shape[1] == len(columns):
-            # A first layer: the hover observation's columns at their places in the task's, zeros elsewhere.
+            # A first layer: the old observation's columns at their places in the new one, zeros elsewhere.
             w = torch.zeros_like(value)
             w[:, torch.as_tensor(columns)] = source
             widened[key] = w
         else:
-            raise ValueError(f"{model_path}: parameter {key} of shape {tuple(source.shape)} does not fit "
-                             f"{tuple(value.shape)} in the policy for {env_id}")
+            raise ValueError(f"parameter {key} of shape {tuple(source.shape)} does not fit {tuple(value.shape)} "
+                             f"({what})")
     model.policy.load_state_dict(widened)
+
+
+def _save(model: Any, vn: Any, out_dir: Path, model_path: Path, command: str, entries: dict[str, Any]) -> Path:
     out_dir.mkdir(parents=True, exist_ok=True)
     path, _ = artifacts.save(model, out_dir / "model.zip", vn)
-    # The hover policy's training is part of the widened one's: its commands, steps and time carry over.
-    hover = artifacts.read_record(model_path.parent / "training.json") \
+    # The source policy's training is part of the widened one's: its commands, steps and time carry over.
+    source = artifacts.read_record(model_path.parent / "training.json") \
         if (model_path.parent / "training.json").is_file() else {}
-    command = f"python -m quadcone_gym.training.widen {model_path} {out_dir} --env-id {env_id}" + "".join(
-        f" --env-kwargs {shlex.quote(f'{k}={json.dumps(v)}')}" for k, v in (observation or {}).items())
     artifacts.atomic_write_json(out_dir / "training.json", {
-        "status": "widened", "env_id": env_id, "env_kwargs": task_observation, "widened_from": str(model_path),
-        "shared_columns": columns, "segments": [], "command": command,
-        "commands": [*hover.get("commands", [hover["command"]] if "command" in hover else []), command],
-        "total_timesteps": int(hover.get("total_timesteps", hover.get("timesteps", 0))),
-        "total_wall_time_s": float(hover.get("total_wall_time_s", hover.get("wall_time_s", 0.0)))})
+        "status": "widened", **entries, "widened_from": str(model_path), "segments": [], "command": command,
+        "commands": [*source.get("commands", [source["command"]] if "command" in source else []), command],
+        "total_timesteps": int(source.get("total_timesteps", source.get("timesteps", 0))),
+        "total_wall_time_s": float(source.get("total_wall_time_s", source.get("wall_time_s", 0.0)))})
     return path
+
+
+def widen_critic(model_path: Path, out_dir: Path, hyperparams: Path) -> Path:
+    """Writes ``out_dir/model.zip`` and its statistics: the policy ``model_path`` (an ``MlpPolicy`` PPO model)
+    as a model of ``quadcone_gym.asymmetric.AsymmetricActorCriticPolicy`` for the training that ``hyperparams``
+    (an rl-zoo3-style file whose ``policy`` is that class and whose ``vec_env_wrapper`` has
+    ``PrivilegedObservation``) describes. The actor is the policy's own; the critic is its value network with its
+    first layer widened by zeros for the privileged entries, so it starts as the policy's critic and learns to
+    read them. The statistics of the privileged entries are measured on `SAMPLE_ENVS` envs of that training
+    flown by the policy for `SAMPLE_STEPS` steps (the entries are the true state and the episode's draws, which
+    depend on how the vehicle flies); those of the actor's entries are the policy's."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from quadcone_gym.asymmetric import AsymmetricActorCriticPolicy
+    from quadcone_gym.training.hyperparams import load_entry, policy_class, vec_env_wrappers
+    from quadcone_gym.training.ppo import make_vec_env
+
+    env_id, hp = load_entry(hyperparams)
+    policy = policy_class(hp.get("policy"))
+    if not (isinstance(policy, type) and issubclass(policy, AsymmetricActorCriticPolicy)):
+        raise ValueError(f"{hyperparams}: policy is {hp.get('policy')!r}; a widened critic is for "
+                         "policy: quadcone_gym.asymmetric.AsymmetricActorCriticPolicy")
+    venv: Any = make_vec_env(env_id, hp["env_kwargs"], SAMPLE_ENVS, 0, vec_env_wrappers(hp.get("vec_env_wrapper")))
+    actor_dim = getattr(venv, "actor_dim", None)
+    if actor_dim is None:
+        raise ValueError(f"{hyperparams}: vec_env_wrapper has no quadcone_gym.asymmetric.PrivilegedObservation, "
+                         "which gives the critic its entries")
+    loaded = artifacts.load(model_path, venv.unwrapped, normalization=True)
+    old, old_vn = loaded.model, loaded.vecnormalize
+    if type(old.policy).__name__ != "ActorCriticPolicy":
+        raise ValueError(f"{model_path}: its policy is {type(old.policy).__name__}; a widened critic starts from "
+                         "an MlpPolicy (ActorCriticPolicy) model")
+
+    # The privileged entries' statistics, over the episodes the policy flies.
+    rows = [np.asarray(venv.reset())]
+    for _ in range(SAMPLE_STEPS - 1):
+        action, _ = old.predict(old_vn.normalize_obs(rows[-1][:, :actor_dim]), deterministic=True)
+        obs, *_ = venv.step(action)
+        rows.append(np.asarray(obs))
+    data = np.concatenate(rows).astype(np.float64)
+    vn = VecNormalize(venv, norm_obs=old_vn.norm_obs, norm_reward=old_vn.norm_reward, clip_obs=old_vn.clip_obs,
+                      clip_reward=old_vn.clip_reward, gamma=old_vn.gamma, epsilon=old_vn.epsilon)
+    rms: Any = vn.obs_rms
+    rms.mean, rms.var = data.mean(axis=0), data.var(axis=0)
+    rms.mean[:actor_dim], rms.var[:actor_dim] = old_vn.obs_rms.mean, old_vn.obs_rms.var
+    rms.count = old_vn.obs_rms.count
+    vn.ret_rms = old_vn.ret_rms
+
+    model = PPO(policy, vn, policy_kwargs={**old.policy_kwargs, "actor_dim": actor_dim}, gamma=old.gamma, seed=0,
+                device="cpu")
+    carry_weights(old, model, list(range(actor_dim)), f"{model_path} in the asymmetric policy of {hyperparams}")
+    command = f"python -m quadcone_gym.training.widen {model_path} {out_dir} --critic-for {hyperparams}"
+    return _save(model, vn, out_dir, model_path, command, {"env_id": env_id, "env_kwargs": hp["env_kwargs"],
+                                                           "actor_dim": actor_dim})
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("model", type=Path, help="a policy trained on a hover env (its training.json beside it)")
     p.add_argument("out", type=Path, help="folder for model.zip, vecnormalize.pkl and training.json")
-    p.add_argument("--env-id", required=True, choices=[e for e in ENV_PRESETS if ENV_PRESETS[e].get("task")],
+    p.add_argument("--env-id", choices=[e for e in ENV_PRESETS if ENV_PRESETS[e].get("task")],
                    help="the task past hover")
+    p.add_argument("--critic-for", type=Path, default=None, metavar="HYPERPARAMS",
+                   help="instead: widen the policy's critic to the privileged entries of the training this "
+                        "hyperparameter file describes (its policy quadcone_gym.asymmetric.AsymmetricActorCritic"
+                        "Policy, its vec_env_wrapper with PrivilegedObservation)")
     p.add_argument("--env-kwargs", nargs="+", default=[], metavar="KEY=VALUE",
                    help=f"observation keywords of the task over the hover policy's ({', '.join(OBSERVATION_KEYWORDS)}; "
                         "values are YAML), e.g. 'reference_preview=[0.5]'")
     args = p.parse_args(argv)
     if not args.model.is_file():
         file_error(p, f"model: no such policy file {args.model}")
+    if args.critic_for is not None:
+        if args.env_id is not None or args.env_kwargs:
+            p.error("--critic-for takes the env from its hyperparameter file: give neither --env-id nor --env-kwargs")
+        if not args.critic_for.is_file():
+            file_error(p, f"--critic-for: no such hyperparameter file {args.critic_for}")
+        try:
+            path = widen_critic(args.model, args.out, args.critic_for)
+        except (TypeError, ValueError) as exc:
+            p.error(f"--critic-for {args.critic_for}: {exc}")
+        print(f"wrote {path} with a critic for {args.critic_for}")
+        return 0
+    if args.env_id is None:
+        p.error("--env-id is required (or --critic-for)")
     try:
         observation = parse_env_kwargs(args.env_kwargs)
         path = widen(args.model, args.out, args.env_id, observation)
