@@ -39,6 +39,21 @@ The controller
 action history are read the same way, computes u = u_hover − K x and maps the 8 rates to the env's action by the
 exact inverse of its mapping. It is designed on the nominal vehicle (see `LQRPolicy`). scipy is imported by the
 functions that solve an equation, so that importing quadcone_gym does not need it.
+
+Motor lag
+---------
+The design's motors are ideal unless ``motor_tau`` is given: then (`with_motor_lag`) the 8 applied motor rates
+become states of their own, each following its command with a first-order lag of time constant τ (the model's
+motor lag, `cone_motor_tau` and `rotor_motor_tau`, docs/SCENARIO.md), u̇_applied = (u_cmd − u_applied)/τ, and the
+controller reads them from the observation's motor rates (v1's are measured). Where the attitude is weighed
+heavily, the lag drives a design for ideal motors unstable; a design for the lag holds the body level
+(docs/tracking.md, "How level a model-based controller flies").
+
+Tasks
+-----
+The hover, and the tracking task (`QuadConeTrack-v1`), where the velocity it feeds back is the error to the
+reference's, v − ṙ(t) (the observation's ``reference_velocity``), as the position is the error to r(t). The
+preview is not read.
 """
 
 from __future__ import annotations
@@ -58,7 +73,7 @@ from .sim import QuadConeBatchSim, ideal_motor_params
 __all__ = ["INPUT_SCALES", "MODEL_PARAMETERS", "N_INPUTS", "N_STATE", "STATE_BLOCKS", "STATE_SCALES", "Design",
            "Linearisation", "LQRPolicy", "bryson_weights", "check_flyable", "controllability_rank", "design",
            "discretise", "hover_inputs", "linearise", "lqr_gain", "rotation_log", "rotation_vector_rate",
-           "state_derivative"]
+           "state_derivative", "with_motor_lag"]
 
 #: The minimal state's blocks, in order, with their lengths.
 STATE_BLOCKS: tuple[tuple[str, int], ...] = (("position", 3), ("velocity", 3), ("attitude", 3), ("body_rates", 3),
@@ -195,6 +210,21 @@ def discretise(A: ArrayLike, B: ArrayLike, dt: float) -> tuple[NDArray[np.float6
     return e[:n, :n], e[:n, n:]
 
 
+def with_motor_lag(A: ArrayLike, B: ArrayLike, tau: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The model with first-order motors: the state (x, u_applied − u_hover), 16 + 8 entries, the input the
+    commanded rates, A' = [[A, B], [0, −I/τ]] and B' = [[0], [I/τ]] (each applied rate follows its command with
+    the time constant τ > 0 [s])."""
+    a, b = np.asarray(A, dtype=np.float64), np.asarray(B, dtype=np.float64)
+    if not (isinstance(tau, (int, float)) and math.isfinite(tau) and tau > 0):
+        raise ValueError(f"motor_tau = {tau!r} is invalid: must be a time constant > 0 s (None: ideal motors)")
+    n, m = b.shape
+    aa = np.zeros((n + m, n + m))
+    aa[:n, :n], aa[:n, n:], aa[n:, n:] = a, b, -np.eye(m) / tau
+    bb = np.zeros((n + m, m))
+    bb[n:] = np.eye(m) / tau
+    return aa, bb
+
+
 def bryson_weights(state_scales: ArrayLike = STATE_SCALES,
                    input_scales: ArrayLike = INPUT_SCALES) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Q = diag(1/x_max²) and R = diag(1/u_max²) (Bryson's rule) from the largest acceptable excursions."""
@@ -240,21 +270,29 @@ def controllability_rank(A: ArrayLike, B: ArrayLike, scales: tuple[ArrayLike, Ar
 @dataclass(frozen=True)
 class Design:
     """An LQR design: the linearisation, the weights and the gain (for the control step ``dt``; None:
-    continuous)."""
+    continuous); with ``motor_tau``, of the model with first-order motors (`with_motor_lag`), K (8, 24)."""
 
     linearisation: Linearisation
     Q: NDArray[np.float64]
     R: NDArray[np.float64]
     K: NDArray[np.float64]
     dt: float | None
+    motor_tau: float | None = None
 
 
 def design(params: Mapping[str, Any] | None = None, dt: float | None = None, state_scales: ArrayLike = STATE_SCALES,
-           input_scales: ArrayLike = INPUT_SCALES) -> Design:
-    """`linearise` the vehicle ``params`` (default Fig. 9's), weigh by Bryson's rule and solve for the gain."""
+           input_scales: ArrayLike = INPUT_SCALES, motor_tau: float | None = None) -> Design:
+    """`linearise` the vehicle ``params`` (default Fig. 9's), weigh by Bryson's rule and solve for the gain. With
+    ``motor_tau`` [s], of the model with first-order motors (`with_motor_lag`), the applied rates unweighted (they
+    are costed through the states they move)."""
     lin = linearise(params)
     q, r = bryson_weights(state_scales, input_scales)
-    return Design(linearisation=lin, Q=q, R=r, K=lqr_gain(lin.A, lin.B, q, r, dt), dt=dt)
+    if motor_tau is None:
+        return Design(linearisation=lin, Q=q, R=r, K=lqr_gain(lin.A, lin.B, q, r, dt), dt=dt)
+    a, b = with_motor_lag(lin.A, lin.B, motor_tau)
+    qa = np.zeros((N_STATE + N_INPUTS,) * 2)
+    qa[:N_STATE, :N_STATE] = q
+    return Design(linearisation=lin, Q=qa, R=r, K=lqr_gain(a, b, qa, r, dt), dt=dt, motor_tau=float(motor_tau))
 
 
 def _block(layout: dict[str, tuple[int, int]], name: str, length: int) -> slice:
@@ -279,6 +317,11 @@ class _Plan:
     K: NDArray[np.float64]
     u_hover: NDArray[np.float64]
     rotor_rate_max: float
+    #: The tracking task's reference velocity (None: the hover's target is at rest).
+    reference_velocity: slice | None = None
+    #: With a design for the motor lag: the measured cone and rotor rates, and their maxima.
+    motor_rates: tuple[slice, slice] | None = None
+    rate_max: NDArray[np.float64] | None = None
 
 
 class LQRPolicy:
@@ -304,17 +347,25 @@ class LQRPolicy:
     ``known_model=True`` takes those from the env too. The gain is the discrete one at the env's control step
     (``control_dt``, zero-order hold), with Bryson's weights of ``state_scales`` and ``input_scales``.
 
-    Refused (ValueError naming the setting, its value and what is allowed): a task other than hover (``task``),
-    and an env in which a rotor motor can fail (``mode`` other than ``"healthy"`` unless ``failed_rotors`` is
+    ``motor_tau`` [s] designs for motors of that time constant (`with_motor_lag`; None, the default: ideal
+    motors), the applied rates read from the observation's motor rates (``cone_rates`` times ``cone_rate_max``,
+    ``rotor_rates`` times ``rotor_rate_max``: measured on v1, the applied ones on v0). On the tracking task the
+    velocity is the error to the reference's (``reference_velocity``).
+
+    Refused (ValueError naming the setting, its value and what is allowed): the landing task (``task``), and an
+    env in which a rotor motor can fail (``mode`` other than ``"healthy"`` unless ``failed_rotors`` is
     ``"none"`` or ``"random"`` with all of ``fault_pattern_weights`` on the family ``"none"``); an observation that
     reports a failed rotor motor, should one occur, is refused too.
     """
 
     def __init__(self, known_model: bool = False, state_scales: ArrayLike = STATE_SCALES,
-                 input_scales: ArrayLike = INPUT_SCALES) -> None:
+                 input_scales: ArrayLike = INPUT_SCALES, motor_tau: float | None = None) -> None:
         if not isinstance(known_model, (bool, np.bool_)):
             raise TypeError(f"known_model must be a bool, got {known_model!r}")
         bryson_weights(state_scales, input_scales)  # checks them
+        if motor_tau is not None:
+            with_motor_lag(np.zeros((1, 1)), np.zeros((1, 1)), motor_tau)  # checks it
+        self.motor_tau = None if motor_tau is None else float(motor_tau)
         self.known_model = bool(known_model)
         self.state_scales = np.array(state_scales, dtype=np.float64)
         self.input_scales = np.array(input_scales, dtype=np.float64)
@@ -335,7 +386,7 @@ class LQRPolicy:
         p = self.design_params(params)
         key = (tuple(sorted((k, tuple(v) if isinstance(v, (list, tuple)) else v) for k, v in p.items())), dt)
         if key not in self._designs:
-            self._designs[key] = design(p, dt, self.state_scales, self.input_scales)
+            self._designs[key] = design(p, dt, self.state_scales, self.input_scales, self.motor_tau)
         return self._designs[key]
 
     def _plan_for(self, core: Any) -> _Plan:
@@ -350,18 +401,24 @@ class LQRPolicy:
             raise ValueError(f"the env's observation has no block {', '.join(map(repr, missing))}; LQRPolicy reads "
                              f"the hover observation of QuadCone-v0 or QuadCone-v1 (observation='v0' or 'v1')")
         params = core.params()
+        motors = None if self.motor_tau is None else (_block(layout, "cone_rates", 4), _block(layout, "rotor_rates", 4))
         d = self.design_for(params, float(core.control_dt))
         start, n = layout["rotor_failed"]
         plan = _Plan(position=_block(layout, "position_error", 3), velocity=_block(layout, "velocity", 3),
                      rotation=_block(layout, "rotation", 9), body_rates=_block(layout, "body_rates", 3),
                      sin_cones=_block(layout, "sin_cone_angles", 4), cos_cones=_block(layout, "cos_cone_angles", 4),
                      failed=slice(start, start + n), K=d.K, u_hover=d.linearisation.u_hover,
-                     rotor_rate_max=float(params["rotor_rate_max"]))
+                     rotor_rate_max=float(params["rotor_rate_max"]),
+                     reference_velocity=_block(layout, "reference_velocity", 3)
+                     if "reference_velocity" in layout else None,
+                     motor_rates=motors,
+                     rate_max=np.array([params["cone_rate_max"]] * 4 + [params["rotor_rate_max"]] * 4))
         self._core, self._plan = core, plan
         return plan
 
     def state(self, obs: ArrayLike, envs: Any) -> NDArray[np.float64]:
-        """The LQR's state (K, 16) from a batch of observations (K, n) of ``envs`` (an env or a vector env)."""
+        """The LQR's state (K, 16), or (K, 24) with the applied motor rates' deviations from the hover's for a
+        design with ``motor_tau``, from a batch of observations (K, n) of ``envs`` (an env or a vector env)."""
         plan = self._plan_for(_core_of(envs))
         return _state(plan, np.atleast_2d(np.asarray(obs, dtype=np.float64)))
 
@@ -396,9 +453,14 @@ def _core_of(envs: Any) -> Any:
 
 
 def _state(plan: _Plan, o: NDArray[np.float64]) -> NDArray[np.float64]:
-    x = np.empty((len(o), N_STATE))
+    x = np.empty((len(o), N_STATE + (N_INPUTS if plan.motor_rates is not None else 0)))
     x[:, POS] = o[:, plan.position]
     x[:, VEL] = o[:, plan.velocity]
+    if plan.reference_velocity is not None:
+        x[:, VEL] -= o[:, plan.reference_velocity]
+    if plan.motor_rates is not None and plan.rate_max is not None:
+        cones, rotors = plan.motor_rates
+        x[:, N_STATE:] = np.concatenate([o[:, cones], o[:, rotors]], axis=1) * plan.rate_max - plan.u_hover
     x[:, ATT] = rotation_log(o[:, plan.rotation].reshape(-1, 3, 3))
     x[:, RATES] = o[:, plan.body_rates]
     theta = np.arctan2(o[:, plan.sin_cones], o[:, plan.cos_cones]) - HOVER_CONE_ANGLES
@@ -408,11 +470,11 @@ def _state(plan: _Plan, o: NDArray[np.float64]) -> NDArray[np.float64]:
 
 def check_flyable(config: Mapping[str, Any]) -> None:
     """Refuses (ValueError naming the setting, its value and what is allowed) an env configuration the LQR cannot
-    fly: a task other than hover, or one in which a rotor motor can fail."""
+    fly: the landing task, or one in which a rotor motor can fail."""
     task = config.get("task", "hover")
-    if task != "hover":
-        raise ValueError(f"task = {task!r} is not flown by LQRPolicy: it holds a hover (task='hover', QuadCone-v0 "
-                         f"and QuadCone-v1), not a moving reference or a landing")
+    if task not in ("hover", "track"):
+        raise ValueError(f"task = {task!r} is not flown by LQRPolicy: it holds a hover or follows a reference "
+                         f"(task='hover' or 'track': QuadCone-v0, QuadCone-v1, QuadConeTrack-v1), not a landing")
     mode = config.get("mode", "healthy")
     if mode == "healthy":
         return

@@ -38,6 +38,7 @@ ROOT = Path(__file__).resolve().parents[1]
         ("evaluate.py", ["--suite", "--model", "robust="], "--model"),
         ("landing_misses.py", ["--model", "track=models/track/model.zip"], "--model"),
         ("tracking_tilt.py", ["--model", "models/track/model.zip"], "--model"),
+        ("level_lqr.py", ["--episodes", "0"], "--episodes"),
         ("quickstart.py", ["--timesteps", "0"], "--timesteps"),
         ("quickstart.py", ["--episodes", "500"], "--episodes"),
     ],

@@ -108,6 +108,57 @@ def test_closed_loop_is_stable_and_the_model_controllable(lin: lqr.Linearisation
     assert np.linalg.eigvals(lin.A - lin.B @ kd).real.max() < 0
 
 
+def test_the_motor_lag_model_and_its_gain(lin: lqr.Linearisation) -> None:
+    """with_motor_lag: the rigid body driven by the applied rates, which follow their commands with 1/τ; the
+    discrete gain of that model stabilises it, and the gain of the ideal-motor model, on the same weights, does
+    not once the lag is long and the attitude weighed heavily."""
+    tau, dt = 0.05, 0.01
+    a, b = lqr.with_motor_lag(lin.A, lin.B, tau)
+    n, m = lqr.N_STATE, lqr.N_INPUTS
+    np.testing.assert_array_equal(a[:n, :n], lin.A)
+    np.testing.assert_array_equal(a[:n, n:], lin.B)
+    np.testing.assert_array_equal(a[n:, :n], 0.0)
+    np.testing.assert_allclose(a[n:, n:], -np.eye(m) / tau)
+    np.testing.assert_array_equal(b[:n], 0.0)
+    np.testing.assert_allclose(b[n:], np.eye(m) / tau)
+    scales = lqr.STATE_SCALES.copy()
+    scales[idx("attitude", 0):idx("attitude", 2)] = 0.02
+    ad, bd = lqr.discretise(a, b, dt)
+    lagged = lqr.design(dt=dt, state_scales=scales, motor_tau=tau)
+    assert lagged.K.shape == (m, n + m) and lagged.motor_tau == tau
+    assert np.abs(np.linalg.eigvals(ad - bd @ lagged.K)).max() < 1
+    ideal = lqr.design(dt=dt, state_scales=scales)
+    blind = np.hstack([ideal.K, np.zeros((m, m))])  # commands from the rigid body's state alone
+    assert np.abs(np.linalg.eigvals(ad - bd @ blind)).max() > 1
+    for bad in (0.0, -0.01, float("nan")):
+        with pytest.raises(ValueError, match=r"motor_tau = .* must be a time constant > 0 s"):
+            lqr.LQRPolicy(motor_tau=bad)
+
+
+def test_a_design_for_the_lag_flies_level_where_the_ideal_design_cannot() -> None:
+    """With 50 ms of motor lag (the condition "lag", nothing else) and a heavy attitude weight, the design that
+    knows the lag tracks the reference level, reading the applied rates from the measured ones; the ideal-motor
+    design on the same weights loses the vehicle."""
+    scales = lqr.STATE_SCALES.copy()
+    scales[idx("attitude", 0):idx("attitude", 2)] = 0.02
+    kwargs = {**scenarios.pattern("none"), **scenarios.condition("lag"), "reference": "mixed"}
+    seeds = HOVER_SEEDS[:4]
+    lagged = evaluate(lqr.LQRPolicy(state_scales=scales, motor_tau=0.05), "QuadConeTrack-v1", seeds, **kwargs)
+    assert lagged.summary["success_rate"] == 1.0
+    assert max(e.track_tilt or 0.0 for e in lagged.episodes) < 0.5
+    ideal = evaluate(lqr.LQRPolicy(state_scales=scales), "QuadConeTrack-v1", seeds, **kwargs)
+    assert ideal.summary["success_rate"] == 0.0
+
+
+def test_tracks_with_the_reference_velocity() -> None:
+    """On the tracking task the velocity fed back is the error to ṙ(t): with it the ideal vehicle follows
+    figure-eights within a few centimetres (without it, chasing r(t) at rest, the error is 0.16-0.18 m)."""
+    kwargs = {**scenarios.pattern("none"), **scenarios.condition("ideal"), "reference": "figure_eight"}
+    flown = evaluate(lqr.LQRPolicy(), "QuadConeTrack-v1", HOVER_SEEDS[:4], **kwargs)
+    assert flown.summary["success_rate"] == 1.0
+    assert max(e.pos_rms for e in flown.episodes) < 0.08
+
+
 def test_flies_healthy_v0_and_zero_action_does_not() -> None:
     flown = evaluate(lqr.LQRPolicy(), "QuadCone-v0", HOVER_SEEDS, mode="healthy")
     assert flown.summary["success_rate"] == 1.0
@@ -187,9 +238,7 @@ def test_designs_on_the_nominal_vehicle_unless_told() -> None:
 def test_refuses_what_it_cannot_fly() -> None:
     policy = lqr.LQRPolicy()
     obs = np.zeros((1, 60), dtype=np.float32)
-    with pytest.raises(ValueError, match=r"task = 'track'.*task='hover'"):
-        policy.batch(obs, gym.make("QuadConeTrack-v1"))
-    with pytest.raises(ValueError, match=r"task = 'land'"):
+    with pytest.raises(ValueError, match=r"task = 'land'.*task='hover' or 'track'"):
         policy.batch(obs, gym.make("QuadConeLand-v1"))
     with pytest.raises(ValueError, match=r"mode = 'rotor_loss'.*failed_rotors = 'all'.*mode='healthy'"):
         policy.batch(obs, gym.make("QuadCone-v0", mode="rotor_loss"))
@@ -234,3 +283,17 @@ def test_script_writes_its_rows(tmp_path: Path) -> None:
     bad = subprocess.run([sys.executable, "train/lqr.py", "--sweeps", "wind", "--out", str(tmp_path)], cwd=ROOT,
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "--sweeps: wind not among latency, lag, none" in bad.stderr
+
+
+def test_level_script_writes_its_rows(tmp_path: Path) -> None:
+    """train/level_lqr.py: one row per design, attitude weight and gust setting; the design for the lag tracks
+    level (within the 1° target) in still air."""
+    out = tmp_path / "level.md"
+    r = subprocess.run([sys.executable, "train/level_lqr.py", "--episodes", "3", "--out", str(out)], cwd=ROOT,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    rows = [line.split(" | ") for line in out.read_text().splitlines() if line.startswith("| motor lag")
+            or line.startswith("| ideal")]
+    assert len(rows) == 12
+    still = [row for row in rows if row[0] == "| motor lag 30 ms" and row[1] == "0.02" and row[2] == "off"]
+    assert len(still) == 1 and float(still[0][3]) == 100 and float(still[0][5]) < 1.0
