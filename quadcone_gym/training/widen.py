@@ -14,10 +14,12 @@ With ``--critic-for HYPERPARAMS`` the policy keeps its observation and gains a p
 (`widen_critic`): the model becomes one of `quadcone_gym.asymmetric.AsymmetricActorCriticPolicy` for the training
 that file describes, its actor the policy's, its critic the policy's value network with zero weights on the
 entries `quadcone_gym.asymmetric.PrivilegedObservation` appends (the true state, the episode's draws, the time),
-so that fine-tuning starts from the policy's own value estimate:
+so that fine-tuning starts from the policy's own value estimate (``land_privileged.yml``: ``land.yml`` with
+``quadcone_gym.asymmetric.PrivilegedObservation`` among its wrappers and ``policy:
+quadcone_gym.asymmetric.AsymmetricActorCriticPolicy``):
 
-    python -m quadcone_gym.training.widen runs/land_init/model.zip runs/land_pinit \
-        --critic-for train/hyperparams/land_privileged.yml
+    python -m quadcone_gym.training.widen runs/land_init/model.zip runs/land_pinit --critic-for land_privileged.yml
+    python train/train.py --hyperparams land_privileged.yml --init-model runs/land_pinit/model.zip --out runs/land_p
 """
 
 from __future__ import annotations
