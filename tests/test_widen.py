@@ -134,3 +134,20 @@ def test_a_critic_widened_to_the_privileged_entries_starts_as_the_policy_s_own(t
     hp.write_text(PRIVILEGED_CRITIC_YAML.format(policy="MlpPolicy"))
     with pytest.raises(ValueError, match="policy is 'MlpPolicy'"):
         widen_critic(source, tmp_path / "x", hp)
+    hp.write_text(PRIVILEGED_CRITIC_YAML.format(policy="quadcone_gym.asymmetric.AsymmetricActorCriticPolicy")
+                  .replace("    - quadcone_gym.asymmetric.PrivilegedObservation\n", ""))
+    with pytest.raises(ValueError, match="vec_env_wrapper has no quadcone_gym.asymmetric.PrivilegedObservation"):
+        widen_critic(source, tmp_path / "x", hp)
+    with pytest.raises(ValueError, match="trained on another environment"):  # already widened: the critic's entries
+        widen_critic(path, tmp_path / "x", _asymmetric_file(tmp_path))
+    r = subprocess.run([sys.executable, "-m", "quadcone_gym.training.widen", str(source), str(tmp_path / "x"),
+                        "--critic-for", str(hp), "--env-id", "QuadConeTrack-v1"],
+                       cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "give neither --env-id nor --env-kwargs" in r.stderr
+    assert not (tmp_path / "x").exists()
+
+
+def _asymmetric_file(tmp_path: Path) -> Path:
+    hp = tmp_path / "asymmetric.yml"
+    hp.write_text(PRIVILEGED_CRITIC_YAML.format(policy="quadcone_gym.asymmetric.AsymmetricActorCriticPolicy"))
+    return hp
