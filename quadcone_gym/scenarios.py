@@ -49,6 +49,9 @@ SENSOR_KEYS = tuple(f"{kind}_{group}" for kind in ("noise", "bias") for group in
 MODEL_KEYS = ("randomize_mass", "randomize_inertia", "randomize_k_f", "randomize_k_m", "randomize_arm_length")
 #: How far beyond the training ranges the ``_x1.5`` conditions go.
 BEYOND = 1.5
+#: ``gust_max`` that scales the gusts to nothing while they are still drawn, so that every other draw of an
+#: episode stays the same (the measurements of the gusts' share in train/).
+GUSTS_OFF = 1e-12
 
 
 @lru_cache(maxsize=1)

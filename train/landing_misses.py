@@ -40,7 +40,6 @@ CONTROL_DT = 0.01
 PHYSICS_DT = float(scenarios.preset_v1()["dt"])
 CAUSES = ("sliding", "hard", "tilted", "off_pad")
 #: gust_max of the episodes "without" gusts: their draws made, their force nil.
-GUSTS_OFF = 1e-12
 #: Bands of the drawn total loop latency [ms]: [low, high).
 LATENCY_BANDS = ((0, 10), (10, 20), (20, 31))
 #: Bands of the peak horizontal acceleration of the gust blowing at an episode's end [m/s²]: [low, high); the
@@ -96,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
              "|---" * (len(scenarios.PATTERNS) + len(CAUSES) + 5) + "|"]
     # Every episode flown with v1's gusts, by the peak horizontal acceleration of the gust blowing at its end.
     by_gust: list[list[Episode]] = [[] for _ in GUST_BANDS]
-    for label, kwargs in (("v1's (up to 0.5·m·g)", {}), ("off (1e-12·m·g)", {"gust_max": GUSTS_OFF})):
+    for label, kwargs in (("v1's (up to 0.5·m·g)", {}), ("off (1e-12·m·g)", {"gust_max": scenarios.GUSTS_OFF})):
         rates, causes, late = [], Counter[str](), 0
         for pattern in scenarios.PATTERNS:
             row_kwargs = {**scenarios.pattern(pattern), **extra, **kwargs}

@@ -37,7 +37,6 @@ SUITE_RESULTS = Path("docs/tracking/results.json")
 MOTOR_TAU = 0.03
 #: Bryson's largest acceptable roll and pitch [rad]: the benchmark's, then heavier attitude weights.
 ATTITUDE_SCALES = (0.1, 0.03, 0.02, 0.01)
-GUSTS_OFF = 1e-12
 TILT_TARGET = 1.0
 
 
@@ -69,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     cases += [(MOTOR_TAU, a, False) for a in ATTITUDE_SCALES]
     for tau, attitude, gusts in cases:
         policy = lqr.LQRPolicy(state_scales=scales(attitude), motor_tau=tau)
-        kwargs = {**base, **({} if gusts else {"gust_max": GUSTS_OFF})}
+        kwargs = {**base, **({} if gusts else {"gust_max": scenarios.GUSTS_OFF})}
         episodes, _ = evaluate_batched(None, policy, seeds, env_id=ENV_ID, env_kwargs=kwargs)
         tilts = np.array([e.track_tilt for e in episodes if e.track_tilt is not None])
         design = "ideal motors" if tau is None else f"motor lag {1000 * tau:g} ms"

@@ -26,7 +26,6 @@ from quadcone_gym.evaluation.runner import AFTER_GUST, TRACK_SETTLE, evaluate_ba
 ENV_ID = "QuadConeTrack-v1"
 DEFAULT_OUT = Path("docs/tracking/tilt.md")
 FIRST_SEED = 20000
-GUSTS_OFF = 1e-12
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -48,7 +47,7 @@ def main(argv: list[str] | None = None) -> int:
              "| gusts | success [%] | mean track_tilt (largest tilt) | mean tilt | 95th percentile of the tilt "
              f"| largest tilt during a gust (or {AFTER_GUST} s after) [%] |",
              "|---|---|---|---|---|---|"]
-    for label, extra in (("v1's (up to 0.5·m·g)", {}), ("off (1e-12·m·g)", {"gust_max": GUSTS_OFF})):
+    for label, extra in (("v1's (up to 0.5·m·g)", {}), ("off (1e-12·m·g)", {"gust_max": scenarios.GUSTS_OFF})):
         kwargs = {**base, **extra}
         episodes, traces = evaluate_batched(None, policy, seeds, trace_seeds=tuple(seeds), env_id=ENV_ID,
                                             env_kwargs=kwargs)
