@@ -72,6 +72,7 @@ __all__ = [
     "read_record",
     "record_statistics",
     "save",
+    "statistics_like",
     "stats_path",
     "trained_env",
 ]
@@ -398,6 +399,25 @@ def algorithm_of(data: dict[str, Any]) -> Any:
     from stable_baselines3 import PPO
 
     return PPO
+
+
+def statistics_like(vecnormalize: Any, venv: Any, mean: Any, var: Any, *, training: bool = True) -> Any:
+    """A VecNormalize over ``venv`` with ``vecnormalize``'s settings (clipping, gamma, epsilon, what it
+    normalises), its return statistics and its observation count, and the observation statistics ``mean`` and
+    ``var`` (float64 copies): a policy's statistics carried over to another observation of the same env."""
+    import numpy as np
+    from stable_baselines3.common.running_mean_std import RunningMeanStd
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    vn = VecNormalize(venv, training=training, norm_obs=vecnormalize.norm_obs, norm_reward=vecnormalize.norm_reward,
+                      clip_obs=vecnormalize.clip_obs, clip_reward=vecnormalize.clip_reward, gamma=vecnormalize.gamma,
+                      epsilon=vecnormalize.epsilon)
+    rms = RunningMeanStd(shape=np.shape(mean))
+    rms.mean, rms.var = np.array(mean, dtype=np.float64), np.array(var, dtype=np.float64)
+    rms.count = vecnormalize.obs_rms.count
+    vn.obs_rms = rms  # type: ignore[assignment]  # typed for Dict observations too; a Box has one
+    vn.ret_rms = vecnormalize.ret_rms
+    return vn
 
 
 def load(model_path: str | os.PathLike[str], venv: Any, *, normalization: bool = True, training: bool = False,

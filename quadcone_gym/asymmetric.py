@@ -25,11 +25,12 @@ import numpy as np
 import torch
 from numpy.typing import NDArray
 from stable_baselines3.common.policies import ActorCriticPolicy
-from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.torch_layers import MlpExtractor
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecNormalize
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 from torch import nn
+
+from .artifacts import statistics_like
 
 __all__ = ["AsymmetricActorCriticPolicy", "PrivilegedObservation", "actor_only", "privileged_names"]
 
@@ -202,12 +203,5 @@ def actor_only(model: Any, vecnormalize: VecNormalize | None) -> tuple[Any, VecN
     if vecnormalize is None:
         return plain, None
     k = policy.actor_dim
-    stats = VecNormalize(base, training=False, norm_obs=vecnormalize.norm_obs, norm_reward=vecnormalize.norm_reward,
-                         clip_obs=vecnormalize.clip_obs, clip_reward=vecnormalize.clip_reward,
-                         gamma=vecnormalize.gamma, epsilon=vecnormalize.epsilon)
     trained: Any = vecnormalize.obs_rms  # one RunningMeanStd: the observation is a Box
-    rms = RunningMeanStd(shape=(k,))
-    rms.mean, rms.var, rms.count = trained.mean[:k].copy(), trained.var[:k].copy(), trained.count
-    stats.obs_rms = rms  # type: ignore[assignment]  # typed for Dict observations too
-    stats.ret_rms = vecnormalize.ret_rms
-    return plain, stats
+    return plain, statistics_like(vecnormalize, base, trained.mean[:k], trained.var[:k], training=False)

@@ -60,7 +60,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import gymnasium as gym
@@ -215,14 +215,21 @@ def with_motor_lag(A: ArrayLike, B: ArrayLike, tau: float) -> tuple[NDArray[np.f
     commanded rates, A' = [[A, B], [0, −I/τ]] and B' = [[0], [I/τ]] (each applied rate follows its command with
     the time constant τ > 0 [s])."""
     a, b = np.asarray(A, dtype=np.float64), np.asarray(B, dtype=np.float64)
-    if not (isinstance(tau, (int, float)) and math.isfinite(tau) and tau > 0):
-        raise ValueError(f"motor_tau = {tau!r} is invalid: must be a time constant > 0 s (None: ideal motors)")
+    tau = _motor_tau(tau)
     n, m = b.shape
     aa = np.zeros((n + m, n + m))
     aa[:n, :n], aa[:n, n:], aa[n:, n:] = a, b, -np.eye(m) / tau
     bb = np.zeros((n + m, m))
     bb[n:] = np.eye(m) / tau
     return aa, bb
+
+
+def _motor_tau(tau: Any) -> float:
+    """``tau`` as a motor time constant [s]; ValueError naming it unless it is a finite number > 0."""
+    if isinstance(tau, (bool, np.bool_)) or not isinstance(tau, (int, float, np.integer, np.floating)) or not (
+            math.isfinite(tau) and tau > 0):
+        raise ValueError(f"motor_tau = {tau!r} is invalid: must be a time constant > 0 s (None: ideal motors)")
+    return float(tau)
 
 
 def bryson_weights(state_scales: ArrayLike = STATE_SCALES,
@@ -292,7 +299,7 @@ def design(params: Mapping[str, Any] | None = None, dt: float | None = None, sta
     a, b = with_motor_lag(lin.A, lin.B, motor_tau)
     qa = np.zeros((N_STATE + N_INPUTS,) * 2)
     qa[:N_STATE, :N_STATE] = q
-    return Design(linearisation=lin, Q=qa, R=r, K=lqr_gain(a, b, qa, r, dt), dt=dt, motor_tau=float(motor_tau))
+    return Design(linearisation=lin, Q=qa, R=r, K=lqr_gain(a, b, qa, r, dt), dt=dt, motor_tau=_motor_tau(motor_tau))
 
 
 def _block(layout: dict[str, tuple[int, int]], name: str, length: int) -> slice:
@@ -319,9 +326,10 @@ class _Plan:
     rotor_rate_max: float
     #: The tracking task's reference velocity (None: the hover's target is at rest).
     reference_velocity: slice | None = None
-    #: With a design for the motor lag: the measured cone and rotor rates, and their maxima.
+    #: With a design for the motor lag: the measured cone and rotor rates.
     motor_rates: tuple[slice, slice] | None = None
-    rate_max: NDArray[np.float64] | None = None
+    #: The 8 motors' rate maxima (the cone motors', then the rotor motors').
+    rate_max: NDArray[np.float64] = field(default_factory=lambda: np.ones(N_INPUTS))
 
 
 class LQRPolicy:
@@ -363,9 +371,7 @@ class LQRPolicy:
         if not isinstance(known_model, (bool, np.bool_)):
             raise TypeError(f"known_model must be a bool, got {known_model!r}")
         bryson_weights(state_scales, input_scales)  # checks them
-        if motor_tau is not None:
-            with_motor_lag(np.zeros((1, 1)), np.zeros((1, 1)), motor_tau)  # checks it
-        self.motor_tau = None if motor_tau is None else float(motor_tau)
+        self.motor_tau = None if motor_tau is None else _motor_tau(motor_tau)
         self.known_model = bool(known_model)
         self.state_scales = np.array(state_scales, dtype=np.float64)
         self.input_scales = np.array(input_scales, dtype=np.float64)
@@ -458,7 +464,7 @@ def _state(plan: _Plan, o: NDArray[np.float64]) -> NDArray[np.float64]:
     x[:, VEL] = o[:, plan.velocity]
     if plan.reference_velocity is not None:
         x[:, VEL] -= o[:, plan.reference_velocity]
-    if plan.motor_rates is not None and plan.rate_max is not None:
+    if plan.motor_rates is not None:
         cones, rotors = plan.motor_rates
         x[:, N_STATE:] = np.concatenate([o[:, cones], o[:, rotors]], axis=1) * plan.rate_max - plan.u_hover
     x[:, ATT] = rotation_log(o[:, plan.rotation].reshape(-1, 3, 3))

@@ -130,7 +130,7 @@ def test_the_motor_lag_model_and_its_gain(lin: lqr.Linearisation) -> None:
     ideal = lqr.design(dt=dt, state_scales=scales)
     blind = np.hstack([ideal.K, np.zeros((m, m))])  # commands from the rigid body's state alone
     assert np.abs(np.linalg.eigvals(ad - bd @ blind)).max() > 1
-    for bad in (0.0, -0.01, float("nan")):
+    for bad in (0.0, -0.01, float("nan"), True):
         with pytest.raises(ValueError, match=r"motor_tau = .* must be a time constant > 0 s"):
             lqr.LQRPolicy(motor_tau=bad)
 

@@ -64,7 +64,6 @@ def widen(model_path: Path, out_dir: Path, env_id: str, observation: dict[str, A
     ``env_id``, whose observation is shaped by the hover policy's observation keywords with ``observation`` (e.g.
     ``{"reference_preview": [0.5]}``; `OBSERVATION_KEYWORDS` only) over them. Returns the model's path."""
     from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import VecNormalize
 
     from quadcone_gym.sb3 import QuadConeSB3VecEnv
 
@@ -84,14 +83,10 @@ def widen(model_path: Path, out_dir: Path, env_id: str, observation: dict[str, A
     new = np.setdiff1d(np.arange(n), columns)
 
     old_vn = loaded.vecnormalize
-    vn = VecNormalize(task_env, norm_obs=old_vn.norm_obs, norm_reward=old_vn.norm_reward, clip_obs=old_vn.clip_obs,
-                      clip_reward=old_vn.clip_reward, gamma=old_vn.gamma, epsilon=old_vn.epsilon)
-    rms: Any = vn.obs_rms  # one RunningMeanStd: the observation is a Box
-    rms.mean, rms.var = np.zeros(n), np.ones(n)
-    rms.mean[columns], rms.var[columns] = old_vn.obs_rms.mean, old_vn.obs_rms.var
-    rms.mean[new], rms.var[new] = new_entry_statistics(env_id, task_observation, columns)
-    rms.count = old_vn.obs_rms.count
-    vn.ret_rms = old_vn.ret_rms
+    mean, var = np.zeros(n), np.ones(n)
+    mean[columns], var[columns] = old_vn.obs_rms.mean, old_vn.obs_rms.var
+    mean[new], var[new] = new_entry_statistics(env_id, task_observation, columns)
+    vn = artifacts.statistics_like(old_vn, task_env, mean, var)
 
     old = loaded.model
     model = PPO(type(old.policy), vn, policy_kwargs=old.policy_kwargs, gamma=old.gamma, seed=0, device="cpu")
@@ -148,7 +143,7 @@ def widen_critic(model_path: Path, out_dir: Path, hyperparams: Path) -> Path:
     flown by the policy for `SAMPLE_STEPS` steps (the entries are the true state and the episode's draws, which
     depend on how the vehicle flies); those of the actor's entries are the policy's."""
     from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import VecNormalize
+    from stable_baselines3.common.policies import ActorCriticPolicy
 
     from quadcone_gym.asymmetric import AsymmetricActorCriticPolicy
     from quadcone_gym.training.hyperparams import load_entry, policy_class, vec_env_wrappers
@@ -166,7 +161,7 @@ def widen_critic(model_path: Path, out_dir: Path, hyperparams: Path) -> Path:
                          "which gives the critic its entries")
     loaded = artifacts.load(model_path, venv.unwrapped, normalization=True)
     old, old_vn = loaded.model, loaded.vecnormalize
-    if type(old.policy).__name__ != "ActorCriticPolicy":
+    if type(old.policy) is not ActorCriticPolicy:
         raise ValueError(f"{model_path}: its policy is {type(old.policy).__name__}; a widened critic starts from "
                          "an MlpPolicy (ActorCriticPolicy) model")
 
@@ -177,13 +172,9 @@ def widen_critic(model_path: Path, out_dir: Path, hyperparams: Path) -> Path:
         obs, *_ = venv.step(action)
         rows.append(np.asarray(obs))
     data = np.concatenate(rows).astype(np.float64)
-    vn = VecNormalize(venv, norm_obs=old_vn.norm_obs, norm_reward=old_vn.norm_reward, clip_obs=old_vn.clip_obs,
-                      clip_reward=old_vn.clip_reward, gamma=old_vn.gamma, epsilon=old_vn.epsilon)
-    rms: Any = vn.obs_rms
-    rms.mean, rms.var = data.mean(axis=0), data.var(axis=0)
-    rms.mean[:actor_dim], rms.var[:actor_dim] = old_vn.obs_rms.mean, old_vn.obs_rms.var
-    rms.count = old_vn.obs_rms.count
-    vn.ret_rms = old_vn.ret_rms
+    mean, var = data.mean(axis=0), data.var(axis=0)
+    mean[:actor_dim], var[:actor_dim] = old_vn.obs_rms.mean, old_vn.obs_rms.var
+    vn = artifacts.statistics_like(old_vn, venv, mean, var)
 
     model = PPO(policy, vn, policy_kwargs={**old.policy_kwargs, "actor_dim": actor_dim}, gamma=old.gamma, seed=0,
                 device="cpu")
