@@ -130,9 +130,136 @@ def test_the_motor_lag_model_and_its_gain(lin: lqr.Linearisation) -> None:
     ideal = lqr.design(dt=dt, state_scales=scales)
     blind = np.hstack([ideal.K, np.zeros((m, m))])  # commands from the rigid body's state alone
     assert np.abs(np.linalg.eigvals(ad - bd @ blind)).max() > 1
-    for bad in (0.0, -0.01, float("nan"), True):
+    for bad in (0.0, -0.01, float("nan"), True, "measured"):
         with pytest.raises(ValueError, match=r"motor_tau = .* must be a time constant > 0 s"):
             lqr.LQRPolicy(motor_tau=bad)
+    for scale in (0.0, -1.0, float("inf"), True, "0.1"):
+        with pytest.raises(ValueError, match=r"integral = .* must be an integral of the position error > 0"):
+            lqr.LQRPolicy(integral=scale)  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="predict_latency must be a bool"):
+        lqr.LQRPolicy(predict_latency=1)  # type: ignore[arg-type]
+
+
+def test_a_lag_pair_gives_the_cone_and_the_rotor_motors_their_own_time_constant(lin: lqr.Linearisation) -> None:
+    """with_motor_lag with (τ_cone, τ_rotor): θ̇_1..4 follow with the first, ϖ_1..4 with the second."""
+    a, b = lqr.with_motor_lag(lin.A, lin.B, (0.02, 0.04))
+    n = lqr.N_STATE
+    rate = np.diag([1 / 0.02] * 4 + [1 / 0.04] * 4)
+    np.testing.assert_allclose(a[n:, n:], -rate)
+    np.testing.assert_allclose(b[n:], rate)
+    np.testing.assert_array_equal(a[:n, n:], lin.B)
+    for bad in ((0.02, 0.0), (0.02,), (0.01, 0.02, 0.03), (True, 0.02)):
+        with pytest.raises(ValueError, match=r"motor_tau = .* must be a time constant > 0 s"):
+            lqr.with_motor_lag(lin.A, lin.B, bad)  # type: ignore[arg-type]
+
+
+def test_the_latency_predictor_s_closed_form() -> None:
+    """P = A_hᴰ and M[j − 1] sums A_h^{D−1−n} B_h over the physics steps n that run on command k − j: for
+    ẋ = u (one integrator), x̂ = x + h·(the physics steps each command still acts), so M counts them."""
+    p, m = lqr.latency_predictor(np.zeros((1, 1)), np.ones((1, 1)), 0.001, 10, 7, 16)
+    assert p.shape == (1, 1) and p[0, 0] == pytest.approx(1.0)
+    # D = 23 physics steps: the last 10 run on command k − 1, the 10 before on k − 2, the first 3 on k − 3.
+    np.testing.assert_allclose(m[:, 0, 0], [0.010, 0.010, 0.003])
+    p, m = lqr.latency_predictor(np.zeros((1, 1)), np.ones((1, 1)), 0.001, 10, 0, 0)
+    assert p[0, 0] == 1.0 and m.shape == (0, 1, 1)
+    for name, value in (("observation_delay", -1), ("action_delay", 1.5), ("steps_per_control", 0)):
+        args = {"steps_per_control": 10, "observation_delay": 3, "action_delay": 4, name: value}
+        with pytest.raises(ValueError, match=f"{name} = {value!r} is invalid"):
+            lqr.latency_predictor(np.zeros((1, 1)), np.ones((1, 1)), 0.001, **args)
+
+
+@pytest.mark.parametrize("motor_tau", [None, "known"])
+def test_the_latency_predictor_carries_the_observation_to_the_instant_the_command_acts(motor_tau: Any) -> None:
+    """With a 7 ms observation and a 13 ms actuation delay (20 physics steps, two control steps), the state the
+    policy predicts when it computes a command is the one the env senses at the instant that command acts: the
+    observation two control steps later. The cone angles integrate the applied cone rates, so for them the linear
+    prediction is exact (to the observation's float32); a predictor one physics step off misses them by far more.
+    With ideal motors and with 30 ms of lag (designed for as known), no noise, no gusts."""
+    kwargs = {**scenarios.pattern("none"), **scenarios.condition("ideal"), "observation_delay": 7,
+              "action_delay": 13, **({"motor_tau_range": [0.03, 0.03]} if motor_tau else {})}
+    env = gym.make("QuadCone-v1", **kwargs)
+    obs, _ = env.reset(seed=HOVER_SEEDS[0])
+    policy = lqr.LQRPolicy(motor_tau=motor_tau, predict_latency=True)
+    observed, predicted, sent = [], [], []
+    for _ in range(40):
+        observed.append(policy.state(obs[None], env)[0])
+        predicted.append(policy.state(obs[None], env, predicted=True)[0])
+        u = policy.rates(obs[None], env)[0]
+        obs, *_ = env.step(policy(obs, env))
+        sent.append(u - lqr.hover_inputs(lqr.LQRPolicy().design_params(env.unwrapped._core.params())))
+    x, xp = np.array(observed), np.array(predicted)
+    cones = slice(idx("cone_angles"), idx("cone_angles") + 4)
+    assert np.abs(x[2:, cones] - x[:-2, cones]).max() > 1e-2  # the cones move over the delay
+    assert np.abs(xp[:-2, cones] - x[2:, cones]).max() < 1e-6
+    assert np.abs(xp[:-2] - x[2:]).max() < 0.2 * np.abs(x[:-2] - x[2:]).max()  # all entries, to the linearisation
+    core = env.unwrapped._core
+    model = policy.design_for(core.params(), core.control_dt, (0.03, 0.03) if motor_tau else None).model()
+    for delays in ((7, 12), (7, 14)):
+        p, m = lqr.latency_predictor(*model, 0.001, 10, *delays)
+        off = np.array([x[k] @ p.T + sum(m[j - 1] @ sent[k - j] for j in range(1, len(m) + 1) if k >= j)
+                        for k in range(len(x))])
+        assert np.abs(off[:-2, cones] - x[2:, cones]).max() > 1e-3
+
+
+def test_the_memory_starts_over_with_each_episode() -> None:
+    """The commands sent and the integral of an episode do not reach into the next: after a reset the policy
+    commands what a new one does."""
+    kwargs = {**scenarios.pattern("none"), **scenarios.condition("latency")}
+    env = gym.make("QuadCone-v1", **kwargs)
+    policy = lqr.LQRPolicy(predict_latency=True, integral=0.05)
+    obs, _ = env.reset(seed=HOVER_SEEDS[0])
+    for _ in range(20):
+        obs, *_ = env.step(policy(obs, env))
+    obs, _ = env.reset(seed=HOVER_SEEDS[1])
+    fresh = lqr.LQRPolicy(predict_latency=True, integral=0.05)
+    np.testing.assert_array_equal(policy(obs, env), fresh(obs, env))
+
+
+def test_the_latency_aware_lqr_flies_the_latency_the_plain_one_cannot() -> None:
+    """30 ms around the loop (10 ms observation, 20 ms actuation, 10 ms motors): the LQR without prediction loses
+    every episode; predicting across the latency it holds them all. Everything at the bounds at once (50 ms
+    motors, noise, the model corner, gusts and that latency): with the motors' time constants known and integral
+    action it holds them all; without the prediction it holds none."""
+    seeds = HOVER_SEEDS[:4]
+    latency = {**scenarios.pattern("none"), **scenarios.condition("latency")}
+    assert evaluate(lqr.LQRPolicy(), "QuadCone-v1", seeds, **latency).summary["success_rate"] == 0.0
+    flown = evaluate(lqr.LQRPolicy(predict_latency=True), "QuadCone-v1", seeds, **latency)
+    assert flown.summary["success_rate"] == 1.0
+    every = {**scenarios.pattern("none"), **scenarios.condition("all")}
+    aware = {"motor_tau": "known", "integral": 0.05}
+    blind = evaluate(lqr.LQRPolicy(**aware), "QuadCone-v1", seeds, **every)  # type: ignore[arg-type]
+    assert blind.summary["success_rate"] == 0.0
+    flown = evaluate(lqr.LQRPolicy(**aware, predict_latency=True), "QuadCone-v1", seeds, **every)  # type: ignore[arg-type]
+    assert flown.summary["success_rate"] == 1.0
+
+
+def test_known_motor_time_constants_are_each_env_s_own() -> None:
+    """motor_tau='known' designs for the env's drawn time constants: on an env whose motors are fixed at 30 ms
+    it commands what the design for 30 ms does; on v1's drawn lag the envs' gains differ."""
+    env = gym.make("QuadCone-v1", **scenarios.pattern("none"), motor_tau_range=[0.03, 0.03])
+    obs, _ = env.reset(seed=HOVER_SEEDS[0])
+    np.testing.assert_allclose(lqr.LQRPolicy(motor_tau="known").rates(obs[None], env),
+                               lqr.LQRPolicy(motor_tau=0.03).rates(obs[None], env), rtol=1e-9, atol=1e-9)
+    envs = gym.make_vec("QuadCone-v1", num_envs=3, vectorization_mode="vector_entry_point",
+                        **scenarios.pattern("none"))
+    obs, _ = envs.reset(seed=HOVER_SEEDS[0])
+    same = np.repeat(obs[:1], 3, axis=0)  # one observation for all three, so only the gains differ
+    u = lqr.LQRPolicy(motor_tau="known").rates(same, envs)
+    assert np.abs(u[1] - u[0]).max() > 1e-3 and np.abs(u[2] - u[0]).max() > 1e-3
+
+
+def test_integral_action_takes_out_the_offset_of_the_model_corner() -> None:
+    """The model corner 1.5x beyond the training range (22.5 % heavier, k_f 22.5 % lower) sags below the target
+    under the nominal design; with integral action on the position error the mean distance is a fraction of it."""
+    kwargs = {**scenarios.pattern("none"), **scenarios.condition("model_x1.5")}
+    seeds = HOVER_SEEDS[:4]
+    plain = evaluate(lqr.LQRPolicy(), "QuadCone-v1", seeds, **kwargs)
+    held = evaluate(lqr.LQRPolicy(integral=0.05), "QuadCone-v1", seeds, **kwargs)
+    assert held.summary["success_rate"] == 1.0
+    assert held.summary["pos_rms_mean"] < 0.4 * plain.summary["pos_rms_mean"]
+    with pytest.raises(ValueError, match="integral action needs the discrete design"):
+        lqr.design(integral=0.05)
+    assert lqr.design(dt=0.01, integral=0.05).K.shape == (lqr.N_INPUTS, lqr.N_STATE + 3)
 
 
 def test_a_design_for_the_lag_flies_level_where_the_ideal_design_cannot() -> None:
@@ -283,6 +410,14 @@ def test_script_writes_its_rows(tmp_path: Path) -> None:
     bad = subprocess.run([sys.executable, "train/lqr.py", "--sweeps", "wind", "--out", str(tmp_path)], cwd=ROOT,
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "--sweeps: wind not among latency, lag, none" in bad.stderr
+    subprocess.run([sys.executable, "train/lqr.py", "--design", "aware", "--rows", "v1/latency", "--sweeps", "none",
+                    "--episodes", "3", "--out", str(tmp_path)], cwd=ROOT, check=True, capture_output=True, text=True)
+    aware = json.loads((tmp_path / "lqr_aware.json").read_text())
+    assert aware["controller"] == ("quadcone_gym.lqr.LQRPolicy(motor_tau='known', predict_latency=True, "
+                                   "integral=0.05)")
+    (row,) = aware["rows"]
+    assert row["success_rate"] == 1.0 and row["command"].startswith("python train/lqr.py --design aware --rows")
+    assert json.loads((tmp_path / "lqr.json").read_text())["rows"][1]["success_rate"] == 0.0  # the plain one's
 
 
 def test_level_script_writes_its_rows(tmp_path: Path) -> None:
