@@ -1,7 +1,8 @@
 """``docs/benchmark.md`` and its curves, regenerated from the JSON files alone: the aggregate
 (``aggregate.json``), the cell records (``cells/<task>/<algo>_seed<seed>.json``) and, when present, the LQR
-reference row (``lqr.json``). The same files give the same report, byte for byte (`render`); the plots are
-written beside it (`plot_curves`, matplotlib). The README quotes the final tables (`readme_tables`).
+reference rows (``lqr.json``, ``lqr_aware.json``). The same files give the same report, byte for byte
+(`render`); the plots are written beside it (`plot_curves`, matplotlib). The README quotes the final tables
+(`readme_tables`).
 """
 
 from __future__ import annotations
@@ -101,13 +102,16 @@ def render(results: Path, figures: str = "benchmark") -> str:
             out.append(f"| {r['algorithm']} | {r['seed']} | {f['success_rate']:.2f} | {f['return_mean']:.0f} | "
                        f"{f['pos_rms_mean']:.3f} | {r['wall_time_s']:.0f} | `{r['hyperparams_file']}` |")
         out.append("")
-    lqr = results / "lqr.json"
-    if lqr.is_file():
+    for stem, heading in (("lqr", "## Model-based reference: LQR on the healthy vehicle"),
+                          ("lqr_aware", "### The LQR that knows its motors and its loop latency")):
+        lqr = results / f"{stem}.json"
+        if not lqr.is_file():
+            continue
         rows = json.loads(lqr.read_text())
-        out += ["## Model-based reference: LQR on the healthy vehicle", "",
-                f"`quadcone_gym.lqr.LQRPolicy`: {rows['design']}. No fault (v1: the suite's pattern `none`); "
+        out += [heading, "",
+                f"`{rows['controller']}`: {rows['design']}. No fault (v1: the suite's pattern `none`); "
                 f"† beyond v1's training ranges. Command: `{rows['command']}` (the whole table, its sweeps and "
-                "each row's command: [benchmark/lqr.md](benchmark/lqr.md)).", "",
+                f"each row's command: [benchmark/{stem}.md](benchmark/{stem}.md)).", "",
                 "| row | env | success | return | pos_rms (m) | max tilt (deg) |", "|---|---|---|---|---|---|"]
         for row in rows["rows"]:
             mark = " †" if row.get("beyond_training") else ""
