@@ -242,12 +242,14 @@ class Curriculum(BaseCallback):
     """A training curriculum over the env's keyword arguments, as a stable-baselines3 callback (the
     ``callback`` key of an rl-zoo3 / ``train/train.py`` hyperparameter file).
 
-    ``phases`` is a list of ``{"from_step": N, "env_kwargs": {...}}`` with increasing ``from_step``. At the
-    first update boundary at or after env step N, the training env is rebuilt with the phase's
-    ``env_kwargs`` over those in use (``reconfigure``: over the YAML's, then over the earlier phases'), and
-    every sub-env is reset. The episodes in flight are cut there; the rollout that ended before has already
-    bootstrapped them from their value estimates. The sub-envs are then reseeded with
-    ``1_000_000 * (phase + 1) + seed`` (the model's seed, or 0; `quadcone_gym.protocol.curriculum_seed`),
+    ``phases`` is a list of ``{"from_step": N, "env_kwargs": {...}}`` with increasing ``from_step``, each
+    optionally with ``"learning_rate": lr`` too. At the first update boundary at or after env step N, the
+    training env is rebuilt with the phase's ``env_kwargs`` over those in use (``reconfigure``: over the YAML's,
+    then over the earlier phases'), and every sub-env is reset; a phase's ``learning_rate`` (a number > 0) is
+    the constant learning rate from then on (the optimizer's state carries on). The episodes in flight are cut
+    there; the rollout that ended before has already bootstrapped them from their value estimates. The sub-envs
+    are then reseeded with ``1_000_000 * (phase + 1) + seed`` (the model's seed, or 0;
+    `quadcone_gym.protocol.curriculum_seed`),
     i.e. away from the evaluation seeds, so that a run stays reproducible. A resumed run past N applies the
     phases it has passed at its first rollout.
 
@@ -261,14 +263,20 @@ class Curriculum(BaseCallback):
         self.phases: list[dict[str, Any]] = []
         last = -1
         for k, p in enumerate(phases):
-            if not isinstance(p, dict) or set(p) != {"from_step", "env_kwargs"}:
-                raise ValueError(f"phases[{k}] must be a mapping with the keys from_step and env_kwargs, got {p!r}")
+            if not isinstance(p, dict) or not {"from_step", "env_kwargs"} <= set(p) <= {"from_step", "env_kwargs",
+                                                                                         "learning_rate"}:
+                raise ValueError(f"phases[{k}] must be a mapping with the keys from_step and env_kwargs (and "
+                                 f"optionally learning_rate), got {p!r}")
+            lr = p.get("learning_rate")
+            if lr is not None and (isinstance(lr, bool) or not isinstance(lr, (int, float)) or not 0 < lr < math.inf):
+                raise ValueError(f"phases[{k}].learning_rate must be a number > 0, got {lr!r}")
             step, kwargs = p["from_step"], p["env_kwargs"]
             if isinstance(step, bool) or not isinstance(step, int) or step <= last:
                 raise ValueError(f"phases[{k}].from_step must be an integer above {last} (increasing), got {step!r}")
             if not isinstance(kwargs, dict):
                 raise ValueError(f"phases[{k}].env_kwargs must be a mapping, got {kwargs!r}")
-            self.phases.append({"from_step": step, "env_kwargs": dict(kwargs)})
+            self.phases.append({"from_step": step, "env_kwargs": dict(kwargs),
+                                **({"learning_rate": float(lr)} if lr is not None else {})})
             last = step
         self.phase = -1
 
@@ -286,6 +294,12 @@ class Curriculum(BaseCallback):
                 base.reconfigure(**kwargs)
             else:
                 base.env_method("reconfigure", **kwargs)
+        rates = [self.phases[k]["learning_rate"] for k in range(phase + 1) if "learning_rate" in self.phases[k]]
+        if rates:
+            from stable_baselines3.common.utils import ConstantSchedule
+
+            self.model.learning_rate = rates[-1]
+            self.model.lr_schedule = ConstantSchedule(rates[-1])
         seed = curriculum_seed(phase, int(self.model.seed or 0))
         env.seed(seed)
         self.model._last_obs = env.reset()  # type: ignore[assignment]

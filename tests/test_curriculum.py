@@ -76,6 +76,35 @@ def test_curriculum_checks_its_phases() -> None:
                         ([{"from_step": 0, "env_kwargs": [1]}], "env_kwargs must be a mapping")):
         with pytest.raises(ValueError, match=needle):
             Curriculum(bad)
+    for lr in (0, -1e-4, True, "1e-4", float("inf")):
+        with pytest.raises(ValueError, match=r"phases\[0\].learning_rate must be a number > 0"):
+            Curriculum([{"from_step": 0, "env_kwargs": {}, "learning_rate": lr}])
+    with pytest.raises(ValueError, match="optionally learning_rate"):
+        Curriculum([{"from_step": 0, "env_kwargs": {}, "lr": 1e-4}])
+
+
+def test_a_phase_sets_the_learning_rate_from_its_step_on() -> None:
+    """The optimizer runs at the YAML's rate before the phase and at the phase's after it, as a resumed run past
+    the phase does from its first update."""
+    base = QuadConeSB3VecEnv(4, preset="v1")
+    base.seed(0)
+    model = tiny_ppo(VecNormalize(base))
+    rates: list[float] = []
+
+    class Watch(Curriculum):
+        def __init__(self) -> None:
+            super().__init__([{"from_step": 10**9, "env_kwargs": {}}])
+
+        def _on_rollout_end(self) -> None:
+            rates.append(self.model.policy.optimizer.param_groups[0]["lr"])
+
+    phase = {"from_step": 300, "env_kwargs": {}, "learning_rate": 1e-4}
+    model.learn(1024, callback=[Curriculum([phase]), Watch()])
+    # the optimizer's rate is set at each update, after the rollout: the YAML's (3e-4) until the phase's rollout
+    assert rates == [pytest.approx(3e-4)] * 2 + [pytest.approx(3e-4)] + [pytest.approx(1e-4)]
+    resumed = tiny_ppo(VecNormalize(base))
+    resumed.learn(512, reset_num_timesteps=False, callback=Curriculum([{**phase, "from_step": 0}]))
+    assert resumed.policy.optimizer.param_groups[0]["lr"] == pytest.approx(1e-4)
 
 
 def tiny_ppo(env: object, seed: int = 0) -> PPO:
