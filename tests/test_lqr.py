@@ -432,3 +432,5 @@ def test_level_script_writes_its_rows(tmp_path: Path) -> None:
     assert len(rows) == 12
     still = [row for row in rows if row[0] == "| motor lag 30 ms" and row[1] == "0.02" and row[2] == "off"]
     assert len(still) == 1 and float(still[0][3]) == 100 and float(still[0][5]) < 1.0
+    known = [line.split(" | ") for line in out.read_text().splitlines() if line.startswith("| each episode's motors")]
+    assert len(known) == 8 and {row[2] for row in known} == {"v1", "off"}

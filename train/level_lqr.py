@@ -8,10 +8,13 @@ no-fault row, the measurement behind docs/tracking.md's "How level a model-based
 10-50 ms drawn per episode, sensor noise and bias, model randomisation, gusts), reset seeds 1000-1099. The LQR
 reads the observation, as a policy does, with the position and velocity errors to the reference. Rows: the design
 for ideal motors (the benchmark's, `docs/benchmark/lqr.md`) and the design for a motor lag of `MOTOR_TAU` (the
-middle of v1's range; `quadcone_gym.lqr.with_motor_lag`), each with Bryson's largest acceptable roll and pitch
+middle of v1's range; `quadcone_gym.lqr.with_motor_lag`) and for each episode's own motor time constants
+(``motor_tau="known"``, with ``predict_latency``, which has no latency to predict here), each with Bryson's
+largest acceptable roll and pitch
 from the benchmark's 0.1 rad down to 0.01 rad (the heavier the attitude's weight, the more the controller
 tilts its thrust axes on their cones instead of the body); the lag design also with v1's gusts scaled to
-nothing (``gust_max`` = 1e-12: still drawn, so every other draw of the episode is the same). Per row: success,
+nothing (``gust_max`` = 1e-12: still drawn, so every other draw of the episode is the same), and so is the
+design for the known motors. Per row: success,
 the mean ``track_rms``, and ``track_tilt`` (the largest tilt of the true attitude from t = 2 s on) as mean,
 median and 90th percentile over the episodes that reach t = 2 s, and the share of episodes at 1° or less (the
 healthy rows' target).
@@ -64,14 +67,16 @@ def main(argv: list[str] | None = None) -> int:
              "| design | roll and pitch scale [rad] | gusts | success [%] | track_rms [m] | track_tilt: mean "
              f"| median | 90th percentile | episodes at ≤ {TILT_TARGET:g}° [%] |",
              "|---|---|---|---|---|---|---|---|---|"]
-    cases = [(tau, a, True) for tau in (None, MOTOR_TAU) for a in ATTITUDE_SCALES]
-    cases += [(MOTOR_TAU, a, False) for a in ATTITUDE_SCALES]
+    cases: list[tuple[float | str | None, float, bool]] = [
+        (tau, a, True) for tau in (None, MOTOR_TAU, "known") for a in ATTITUDE_SCALES]
+    cases += [(tau, a, False) for tau in (MOTOR_TAU, "known") for a in ATTITUDE_SCALES]
     for tau, attitude, gusts in cases:
-        policy = lqr.LQRPolicy(state_scales=scales(attitude), motor_tau=tau)
+        policy = lqr.LQRPolicy(state_scales=scales(attitude), motor_tau=tau, predict_latency=tau == "known")
         kwargs = {**base, **({} if gusts else {"gust_max": scenarios.GUSTS_OFF})}
         episodes, _ = evaluate_batched(None, policy, seeds, env_id=ENV_ID, env_kwargs=kwargs)
         tilts = np.array([e.track_tilt for e in episodes if e.track_tilt is not None])
-        design = "ideal motors" if tau is None else f"motor lag {1000 * tau:g} ms"
+        design = ("ideal motors" if tau is None else "each episode's motors, known" if isinstance(tau, str)
+                  else f"motor lag {1000 * tau:g} ms")
         lines.append(f"| {design} | {attitude:g} | {'v1' if gusts else 'off'} | "
                      f"{100 * np.mean([e.success for e in episodes]):.0f} | "
                      f"{np.mean([e.pos_rms for e in episodes]):.3f} | {tilts.mean():.2f} | {np.median(tilts):.2f} | "
