@@ -106,6 +106,7 @@ class _EnvKeywords(_PhysicsKeywords, total=False):
     substeps: int | None
     observation: Literal["v0", "v1"] | None
     action_history: int | None
+    observe_loop: bool | None
     task: Literal["hover", "track", "land"] | None
     reference: Literal["mixed", "figure_eight", "smooth", "constant"] | None
     reference_speed_max: float | None

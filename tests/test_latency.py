@@ -56,6 +56,37 @@ def test_the_action_history_extends_the_observation_space() -> None:
     assert [e[0] for e in env.unwrapped._core.observation_layout()][-1] == "action_history"
 
 
+def test_the_loop_block_is_each_episode_s_delays_and_motor_time_constants() -> None:
+    """observe_loop: after the sensed part and before the action history, the episode's observation and
+    actuation delays [s] and its cone and rotor motors' time constants [s], at the reset and at every step of the
+    episode, undelayed (the setup knows them), and new ones with each episode's draws; in the native vector env
+    too. Off, the observation is v1's."""
+    kwargs = {"observation_delay_range": [0.0, 0.01], "action_delay_range": [0.0, 0.02], "action_history": 2}
+    env = gym.make("QuadCone-v1", observe_loop=True, **kwargs)
+    layout = {name: (start, n) for name, start, n, *_ in env.unwrapped._core.observation_layout()}
+    assert layout["loop_delays"] == (38, 2) and layout["motor_time_constants"] == (40, 2)
+    assert layout["action_history"] == (42, 16) and env.observation_space.shape == (58,)
+    assert env.observation_space.low[38:42].tolist() == [0.0] * 4
+    seen = set()
+    for seed in range(6):
+        obs, info = env.reset(seed=seed)
+        sc = info["scenario"]
+        want = np.array([sc["observation_delay"] * 1e-3, sc["action_delay"] * 1e-3, sc["cone_motor_tau"],
+                         sc["rotor_motor_tau"]], dtype=np.float32)
+        for _ in range(5):
+            np.testing.assert_array_equal(obs[38:42], want)
+            assert env.observation_space.contains(obs)
+            obs, *_ = env.step(np.zeros(8, dtype=np.float32))
+        seen.add(tuple(want.tolist()))
+    assert len(seen) == 6
+    vec = QuadConeVectorEnv(3, preset="v1", observe_loop=True, **kwargs)
+    obs, info = vec.reset(seed=0)
+    np.testing.assert_array_equal(obs[:, 40], info["scenario"]["cone_motor_tau"].astype(np.float32))
+    plain = gym.make("QuadCone-v1", **kwargs)
+    assert plain.observation_space.shape == (54,)
+    np.testing.assert_array_equal(plain.reset(seed=3)[0], np.delete(env.reset(seed=3)[0], range(38, 42)))
+
+
 @pytest.mark.parametrize(("kwargs", "needle"), [
     ({"action_history": 5}, "action_history"),
     ({"observation_delay": 101}, "observation_delay"),
@@ -63,6 +94,7 @@ def test_the_action_history_extends_the_observation_space() -> None:
     ({"action_delay_range": [0.01, 0.0]}, "action_delay_range"),
     ({"action_delay": 3, "action_delay_range": [0.0, 0.01]}, "action_delay"),
     ({"observation_delay_range": [0.0]}, "observation_delay_range"),
+    ({"observe_loop": 1}, "observe_loop"),
 ])
 def test_bad_latency_settings_are_refused_by_name(kwargs: dict[str, object], needle: str) -> None:
     with pytest.raises((TypeError, ValueError), match=needle):

@@ -33,7 +33,7 @@ def observation_index(name: str, preset: str = "v0") -> int:
 
 #: The keywords that shape the observation: a trained policy flies with its training's values of these (e.g.
 #: the robust policy's ``action_history``), since its network reads that observation.
-OBSERVATION_KEYWORDS = ("observation", "action_history", "reference_preview")
+OBSERVATION_KEYWORDS = ("observation", "action_history", "reference_preview", "observe_loop")
 
 
 def shared_columns(task_kwargs: dict[str, Any], own_kwargs: dict[str, Any]) -> list[int]:

@@ -52,9 +52,14 @@ pub const MAX_ACTION_HISTORY: usize = 4;
 pub const OBS_SENSED_MAX: usize = OBS_ROTOR_FAILED_V1.end();
 /// Length of the longest goal part (the tracking task's reference velocity and preview).
 pub const OBS_GOAL_MAX: usize = 3 + 3 * MAX_PREVIEW;
-/// Length of the longest observation: v1's sensed part, the longest goal part and the longest action history
-/// after them.
-pub const OBS_MAX: usize = OBS_SENSED_MAX + OBS_GOAL_MAX + 8 * MAX_ACTION_HISTORY;
+/// Length of the loop block (`observe_loop`): the episode's two delays and two motor time constants.
+pub const OBS_LOOP_LEN: usize = 4;
+/// The loop block's upper bounds: of the delays and of the motor time constants [s].
+pub const LOOP_DELAY_BOUND: f32 = 1.0;
+pub const LOOP_TAU_BOUND: f32 = 10.0;
+/// Length of the longest observation: v1's sensed part, the longest goal part, the loop block and the longest
+/// action history after them.
+pub const OBS_MAX: usize = OBS_SENSED_MAX + OBS_GOAL_MAX + OBS_LOOP_LEN + 8 * MAX_ACTION_HISTORY;
 /// Length of `QuadCone-v0`'s observation.
 pub const OBS_LEN_V0: usize = OBS_ROTOR_FAILED_V0.end();
 /// Observation bounds of the velocity [m/s] and the body rates [rad/s] (the position bound scales with the
@@ -209,6 +214,28 @@ pub const fn action_history_entry(start: usize, steps: usize) -> ObsEntry {
         "-",
         "the last actions (clipped), newest first: 8 entries per step",
     )
+}
+
+/// The loop block (`observe_loop`) at `start`: the episode's observation and actuation delays, then its cone and
+/// rotor motors' time constants, as a setup whose latency and motors were measured knows them.
+pub const fn loop_entries(start: usize) -> [ObsEntry; 2] {
+    let delays = Block { start, len: 2 };
+    [
+        entry(
+            "loop_delays",
+            delays,
+            Some((0.0, LOOP_DELAY_BOUND)),
+            "s",
+            "the episode's observation and actuation delays (observe_loop)",
+        ),
+        entry(
+            "motor_time_constants",
+            delays.then(2),
+            Some((0.0, LOOP_TAU_BOUND)),
+            "s",
+            "the episode's cone and rotor motors' time constants (observe_loop)",
+        ),
+    ]
 }
 
 /// The goal part's first block, the velocity of the task's reference, in `block` (3 entries).

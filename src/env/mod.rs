@@ -41,7 +41,7 @@ pub use task::{Goal, Outcome, Reference, Task, Touchdown};
 use task::land;
 
 use delay::{cuts, observation_tap};
-use observe::{diverged, observed_motor_rates, write_action_history};
+use observe::{diverged, observed_motor_rates, write_action_history, write_loop};
 use reset::reset_slot;
 use slot::{Snapshot, SNAPSHOT_FORMAT, SNAPSHOT_VERSION, SNAPSHOT_VERSIONS_READ};
 
@@ -438,6 +438,9 @@ fn step_slot(cfg: &EnvConfig, model: &Model, slot: &mut Slot, action: &[f32; ACT
             slot.outcome = Outcome::Airborne;
         }
         out.obs = obs;
+        if cfg.observe_loop {
+            write_loop(cfg, &slot.delays, &slot.params, &mut out.obs);
+        }
         if cfg.action_history > 0 {
             write_action_history(cfg, &slot.actions, &mut out.obs);
         }

@@ -4,13 +4,14 @@
 use nalgebra::Vector3;
 
 use crate::model::{attitude, is_finite, Inputs, State, CONE_ANGLE, CONE_RATE, POS, RATES, ROTOR_RATE, VEL};
+use crate::params::Params;
 
 use super::config::{EnvConfig, DIVERGENCE_BOUND};
-use super::delay::DelayLine;
+use super::delay::{DelayLine, Delays};
 use super::layout::{
-    action_history_entry, goal_entries, land_entries, ObsEntry, ObservationLayout, OBS_BODY_RATES, OBS_CONE_RATES,
-    OBS_COS_CONE_ANGLES, OBS_MAX, OBS_POSITION_ERROR, OBS_ROTATION, OBS_ROTOR_FAILED_V0, OBS_ROTOR_FAILED_V1,
-    OBS_ROTOR_RATES, OBS_SIN_CONE_ANGLES, OBS_VELOCITY,
+    action_history_entry, goal_entries, land_entries, loop_entries, ObsEntry, ObservationLayout, LOOP_DELAY_BOUND,
+    LOOP_TAU_BOUND, OBS_BODY_RATES, OBS_CONE_RATES, OBS_COS_CONE_ANGLES, OBS_LOOP_LEN, OBS_MAX, OBS_POSITION_ERROR,
+    OBS_ROTATION, OBS_ROTOR_FAILED_V0, OBS_ROTOR_FAILED_V1, OBS_ROTOR_RATES, OBS_SIN_CONE_ANGLES, OBS_VELOCITY,
 };
 use super::sensors::Sensed;
 use super::task::land::{contact_points, lowest_at};
@@ -53,19 +54,25 @@ impl EnvConfig {
         }
     }
 
-    /// Where the action history starts, after the sensed and the goal parts.
-    pub fn history_start(&self) -> usize {
+    /// Where the loop block starts (`observe_loop`), after the sensed and the goal parts.
+    pub fn loop_start(&self) -> usize {
         self.observation.len() + self.goal_len()
     }
 
-    /// The observation's blocks: the layout's, the goal's (the tracking task's), then the action history's
-    /// (when it has one).
+    /// Where the action history starts, after the sensed and the goal parts and the loop block.
+    pub fn history_start(&self) -> usize {
+        self.loop_start() + if self.observe_loop { OBS_LOOP_LEN } else { 0 }
+    }
+
+    /// The observation's blocks: the layout's, the goal's (the tracking task's), the loop's (with
+    /// `observe_loop`), then the action history's (when it has one).
     pub fn obs_entries(&self) -> impl Iterator<Item = ObsEntry> + '_ {
         let goal = match self.task {
             Task::Hover => None,
             Task::Track => Some(goal_entries(self.observation.len(), self.track.n_preview)),
             Task::Land => Some(land_entries(self.observation.len())),
         };
+        let looped = self.observe_loop.then(|| loop_entries(self.loop_start()));
         let history =
             (self.action_history > 0).then(|| action_history_entry(self.history_start(), self.action_history));
         self.observation
@@ -73,6 +80,7 @@ impl EnvConfig {
             .iter()
             .copied()
             .chain(goal.into_iter().flatten())
+            .chain(looped.into_iter().flatten())
             .chain(history)
     }
 
@@ -89,6 +97,23 @@ impl EnvConfig {
             }
         }
         (lo, hi)
+    }
+}
+
+/// Writes the loop block (`observe_loop`) of an episode of `delays` (physics steps) and parameters `params` (its
+/// motors' time constants [s]) into `obs`, undelayed: the setup knows them (clipped into the block's bounds).
+#[inline]
+pub fn write_loop(cfg: &EnvConfig, delays: &Delays, params: &Params, obs: &mut [f32; OBS_MAX]) {
+    let base = cfg.loop_start();
+    let values = [
+        cfg.params.dt * delays.observation as f64,
+        cfg.params.dt * delays.action as f64,
+        params.cone_motor_tau,
+        params.rotor_motor_tau,
+    ];
+    for (k, v) in values.into_iter().enumerate() {
+        let hi = if k < 2 { LOOP_DELAY_BOUND } else { LOOP_TAU_BOUND };
+        obs[base + k] = (v as f32).clamp(0.0, hi);
     }
 }
 

@@ -14,7 +14,7 @@ use super::action::nominal_rates;
 use super::config::{EnvConfig, Mode};
 use super::delay::DelayLine;
 use super::faults::{self, ArmFaults};
-use super::observe::{observe, observed_motor_rates, N_TERMS};
+use super::observe::{observe, observed_motor_rates, write_loop, N_TERMS};
 use super::slot::Slot;
 use super::task::{Outcome, Reference, Task};
 
@@ -149,5 +149,8 @@ pub fn reset_slot(cfg: &EnvConfig, nominal: &Model, slot: &mut Slot, perturb: bo
     if slot.delays.observation > 0 {
         // Before the episode the vehicle was at its start: the line is filled with its observation.
         slot.observations = DelayLine::filled(out.obs);
+    }
+    if cfg.observe_loop {
+        write_loop(cfg, &slot.delays, &slot.params, &mut out.obs);
     }
 }

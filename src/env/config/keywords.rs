@@ -220,6 +220,10 @@ pub static KEYWORDS: &[Keyword] = &[
         physics: false,
         set: |c, n, v| c.action_history = int_in(n, v, 0, i64::MAX)?,
         get: |c| Value::Int(c.action_history as i64)),
+    keyword!("observe_loop", "bool", "-",
+        "append the episode's observation and actuation delays and its cone and rotor motors' time constants \
+        [s] to the observation (a setup that measured them)", physics: false,
+        set: |c, n, v| c.observe_loop = boolean(n, v)?, get: |c| Value::Bool(c.observe_loop)),
     // The task and its reference (checked by `Track::validate`; refused with the hover task by
     // `EnvConfig::from_keywords`), and the reward's weights.
     keyword!("task", r#"Literal["hover", "track", "land"]"#, "-",

@@ -80,6 +80,9 @@ pub struct EnvConfig {
     /// Past actions appended to the observation, newest first (default: 0, at most
     /// [`MAX_ACTION_HISTORY`]): what a controller knows of the commands still on their way to the motors.
     pub action_history: usize,
+    /// The loop block in the observation (default: off): the episode's delays and motor time constants, as a
+    /// setup that measured its latency and its motors knows them.
+    pub observe_loop: bool,
     pub faults: Faults,
     pub actuators: Actuators,
     /// The actuation and observation delays (default: none, in v0 and v1).

@@ -29,6 +29,7 @@ impl Default for EnvConfig {
             allow_reverse_cone: false,
             observation: ObservationLayout::V0,
             action_history: 0,
+            observe_loop: false,
             faults: Faults::default(),
             actuators: Actuators::default(),
             latency: Latency::default(),
