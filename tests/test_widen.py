@@ -86,6 +86,26 @@ def test_the_task_s_preview_can_be_chosen_when_widening(tmp_path: Path) -> None:
     assert "reference_preview" in r.stderr and not (tmp_path / "x").exists()
 
 
+def test_the_hover_policy_widened_to_the_loop_block_and_its_statistics(tmp_path: Path) -> None:
+    """The hover env itself with more observation keywords (observe_loop): the widened policy flies as the hover
+    policy on the shared columns, and the new entries' statistics are those of the episodes of
+    --sample-env-kwargs (the delays drawn in 0-10 and 0-20 ms: their means near 5 and 10 ms), not of v1's
+    episodes without delay."""
+    sample = {"observation_delay_range": [0.0, 0.01], "action_delay_range": [0.0, 0.02]}
+    path = widen(ROOT / SUITE_MODELS["robust"], tmp_path / "w", "QuadCone-v1", {"observe_loop": True}, sample)
+    kwargs = {"preset": "v1", "action_history": 4, "observe_loop": True}
+    wide = PPOPolicy(path, env_kwargs=kwargs)
+    hover = ColumnsPolicy(PPOPolicy(ROOT / SUITE_MODELS["robust"], env_kwargs={"preset": "v1", "action_history": 4}),
+                          shared_columns(kwargs, {"preset": "v1", "action_history": 4}))
+    obs = np.random.default_rng(2).normal(size=(32, 74)).astype(np.float32)
+    np.testing.assert_allclose(wide.batch(obs, None), hover.batch(obs, None), atol=1e-5)
+    with open(tmp_path / "w" / "vecnormalize.pkl", "rb") as f:
+        stats = pickle.load(f).obs_rms
+    assert 0.002 < stats.mean[38] < 0.008 and 0.005 < stats.mean[39] < 0.015 and stats.var[38] > 0
+    record = json.loads((tmp_path / "w" / "training.json").read_text())
+    assert "--sample-env-kwargs 'action_delay_range=[0.0, 0.02]'" in record["command"]
+
+
 PRIVILEGED_CRITIC_YAML = """
 QuadCone-v1:
   env_kwargs:

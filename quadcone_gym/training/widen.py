@@ -10,6 +10,11 @@ own), those of the shared ones are the hover policy's.
 
     python -m quadcone_gym.training.widen models/robust/model.zip runs/track_init --env-id QuadConeTrack-v1
 
+The hover env itself can be the target, with more observation keywords (``--env-kwargs observe_loop=true``:
+the episode's delays and motor time constants). Those entries are the episode's draws, so
+``--sample-env-kwargs`` gives the episodes their statistics are measured on the training's ranges (without
+them, v1's episodes have no delay and the entries no spread).
+
 With ``--critic-for HYPERPARAMS`` the policy keeps its observation and gains a privileged critic instead
 (`widen_critic`): the model becomes one of `quadcone_gym.asymmetric.AsymmetricActorCriticPolicy` for the training
 that file describes, its actor the policy's, its critic the policy's value network with zero weights on the
@@ -59,10 +64,13 @@ def new_entry_statistics(env_id: str, kwargs: dict[str, Any], columns: list[int]
     return data[:, new].mean(axis=0), data[:, new].var(axis=0)
 
 
-def widen(model_path: Path, out_dir: Path, env_id: str, observation: dict[str, Any] | None = None) -> Path:
+def widen(model_path: Path, out_dir: Path, env_id: str, observation: dict[str, Any] | None = None,
+          sample: dict[str, Any] | None = None) -> Path:
     """Writes ``out_dir/model.zip`` and its statistics: the policy ``model_path`` (trained on a hover env) for
     ``env_id``, whose observation is shaped by the hover policy's observation keywords with ``observation`` (e.g.
-    ``{"reference_preview": [0.5]}``; `OBSERVATION_KEYWORDS` only) over them. Returns the model's path."""
+    ``{"reference_preview": [0.5]}``; `OBSERVATION_KEYWORDS` only) over them. The new entries' statistics are
+    measured on episodes of that env with the keywords ``sample`` too (e.g. the training's delay ranges, for
+    ``observe_loop``'s entries, which are the episode's draws). Returns the model's path."""
     from stable_baselines3 import PPO
 
     from quadcone_gym.sb3 import QuadConeSB3VecEnv
@@ -85,14 +93,15 @@ def widen(model_path: Path, out_dir: Path, env_id: str, observation: dict[str, A
     old_vn = loaded.vecnormalize
     mean, var = np.zeros(n), np.ones(n)
     mean[columns], var[columns] = old_vn.obs_rms.mean, old_vn.obs_rms.var
-    mean[new], var[new] = new_entry_statistics(env_id, task_observation, columns)
+    mean[new], var[new] = new_entry_statistics(env_id, {**(sample or {}), **task_observation}, columns)
     vn = artifacts.statistics_like(old_vn, task_env, mean, var)
 
     old = loaded.model
     model = PPO(type(old.policy), vn, policy_kwargs=old.policy_kwargs, gamma=old.gamma, seed=0, device="cpu")
     carry_weights(old, model, columns, f"{model_path} in the policy for {env_id}")
     command = f"python -m quadcone_gym.training.widen {model_path} {out_dir} --env-id {env_id}" + "".join(
-        f" --env-kwargs {shlex.quote(f'{k}={json.dumps(v)}')}" for k, v in (observation or {}).items())
+        f" --env-kwargs {shlex.quote(f'{k}={json.dumps(v)}')}" for k, v in (observation or {}).items()) + "".join(
+        f" --sample-env-kwargs {shlex.quote(f'{k}={json.dumps(v)}')}" for k, v in (sample or {}).items())
     return _save(model, vn, out_dir, model_path, command, {"env_id": env_id, "env_kwargs": task_observation,
                                                            "shared_columns": columns})
 
@@ -188,8 +197,9 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("model", type=Path, help="a policy trained on a hover env (its training.json beside it)")
     p.add_argument("out", type=Path, help="folder for model.zip, vecnormalize.pkl and training.json")
-    p.add_argument("--env-id", choices=[e for e in ENV_PRESETS if ENV_PRESETS[e].get("task")],
-                   help="the task past hover")
+    p.add_argument("--env-id", choices=list(ENV_PRESETS),
+                   help="the task past hover, or the hover env itself with more observation keywords "
+                        "(--env-kwargs, e.g. observe_loop=true)")
     p.add_argument("--critic-for", type=Path, default=None, metavar="HYPERPARAMS",
                    help="instead: widen the policy's critic to the privileged entries of the training this "
                         "hyperparameter file describes (its policy quadcone_gym.asymmetric.AsymmetricActorCritic"
@@ -197,12 +207,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--env-kwargs", nargs="+", default=[], metavar="KEY=VALUE",
                    help=f"observation keywords of the task over the hover policy's ({', '.join(OBSERVATION_KEYWORDS)}; "
                         "values are YAML), e.g. 'reference_preview=[0.5]'")
+    p.add_argument("--sample-env-kwargs", nargs="+", default=[], metavar="KEY=VALUE",
+                   help="more env keywords of the episodes the new entries' statistics are measured on (values are "
+                        "YAML), e.g. the training's 'action_delay_range=[0, 0.02]' for observe_loop's entries")
     args = p.parse_args(argv)
     if not args.model.is_file():
         file_error(p, f"model: no such policy file {args.model}")
     if args.critic_for is not None:
-        if args.env_id is not None or args.env_kwargs:
-            p.error("--critic-for takes the env from its hyperparameter file: give neither --env-id nor --env-kwargs")
+        if args.env_id is not None or args.env_kwargs or args.sample_env_kwargs:
+            p.error("--critic-for takes the env from its hyperparameter file: give neither --env-id nor --env-kwargs "
+                    "nor --sample-env-kwargs")
         if not args.critic_for.is_file():
             file_error(p, f"--critic-for: no such hyperparameter file {args.critic_for}")
         try:
@@ -215,7 +229,7 @@ def main(argv: list[str] | None = None) -> int:
         p.error("--env-id is required (or --critic-for)")
     try:
         observation = parse_env_kwargs(args.env_kwargs)
-        path = widen(args.model, args.out, args.env_id, observation)
+        path = widen(args.model, args.out, args.env_id, observation, parse_env_kwargs(args.sample_env_kwargs))
     except (TypeError, ValueError) as exc:
         env_kwargs_error(p, exc)
     print(f"wrote {path} for {args.env_id}")
