@@ -285,3 +285,21 @@ def test_seeds_script_trains_measures_and_tabulates(tmp_path: Path) -> None:
     r = subprocess.run([*cmd[:5], "3", *cmd[7:]], cwd=ROOT, check=True, timeout=300, capture_output=True, text=True)
     assert "train.py" in r.stdout and "--seed 3" in r.stdout
     assert (tmp_path / "runs" / "seed_3" / "model.zip").stat().st_mtime_ns != stamp
+
+
+@pytest.mark.slow
+def test_the_corner_screen_writes_its_rows(tmp_path: Path) -> None:
+    """train/corner_screen.py: all with each part beyond its bound, all_x1.5 with each part and each pair back
+    at it; 22 rows, each with its success and episode length."""
+    out = tmp_path / "screen.md"
+    r = subprocess.run([sys.executable, "train/corner_screen.py", "--episodes", "1", "--out", str(out)], cwd=ROOT,
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    rows = [line.split(" | ") for line in out.read_text().splitlines() if line.startswith("| all")]
+    assert len(rows) == 22
+    assert [row[1] for row in rows[:2]] == ["none", "lag at x1.5"]
+    assert rows[6][0] == "| all_x1.5" and rows[6][1] == "none" and rows[-1][1] == "gusts + latency at x1"
+    assert all(0 < float(row[4].rstrip(" |")) <= 1000 for row in rows)
+    bad = subprocess.run([sys.executable, "train/corner_screen.py", "--episodes", "0"], cwd=ROOT,
+                         capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and "--episodes must be at least 1" in bad.stderr
