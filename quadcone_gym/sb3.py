@@ -238,6 +238,18 @@ class ActionRatePenalty(VecEnvWrapper):
         return obs, (reward - self.weight * change).astype(np.float32), done, infos
 
 
+def _constant_schedule(value: float) -> Any:
+    """A constant learning-rate schedule: stable-baselines3's ``ConstantSchedule`` where it has one, else (the
+    older releases pyproject.toml admits) its ``get_schedule_fn``, which the newer ones deprecate."""
+    try:
+        from stable_baselines3.common.utils import ConstantSchedule
+    except ImportError:  # an older stable-baselines3
+        from stable_baselines3.common.utils import get_schedule_fn
+
+        return get_schedule_fn(value)
+    return ConstantSchedule(value)
+
+
 class Curriculum(BaseCallback):
     """A training curriculum over the env's keyword arguments, as a stable-baselines3 callback (the
     ``callback`` key of an rl-zoo3 / ``train/train.py`` hyperparameter file).
@@ -296,10 +308,8 @@ class Curriculum(BaseCallback):
                 base.env_method("reconfigure", **kwargs)
         rates = [self.phases[k]["learning_rate"] for k in range(phase + 1) if "learning_rate" in self.phases[k]]
         if rates:
-            from stable_baselines3.common.utils import ConstantSchedule
-
             self.model.learning_rate = rates[-1]
-            self.model.lr_schedule = ConstantSchedule(rates[-1])
+            self.model.lr_schedule = _constant_schedule(rates[-1])
         seed = curriculum_seed(phase, int(self.model.seed or 0))
         env.seed(seed)
         self.model._last_obs = env.reset()  # type: ignore[assignment]
